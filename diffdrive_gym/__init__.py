@@ -7,7 +7,10 @@
 """
 
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.registration import ENV_ID, register
 from diffdrive_gym.simulate import Trajectory, simulate
 
-__all__ = ["RobotParams", "Trajectory", "simulate"]
+register()
+
+__all__ = ["ENV_ID", "RobotParams", "Trajectory", "simulate"]
 __version__ = "0.1.0"

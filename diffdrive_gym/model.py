@@ -70,7 +70,7 @@ def hub_force_magnitude(hub_force: str, torque: sp.Expr, r: sp.Expr) -> sp.Expr:
     return torque / r if hub_force == "wheel" else r * torque
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def derive(hub_force: str = "wheel") -> FirstOrderModel:
     """Derive the minimal first-order model for one hub-force law (about a second)."""
     check_hub_force(hub_force)
@@ -124,7 +124,7 @@ def derive(hub_force: str = "wheel") -> FirstOrderModel:
         [0, 1],
     ])
     qdot = q.diff(t)
-    to_speeds = dict(zip(qdot, S * u))
+    to_speeds = dict(zip(qdot, S * u, strict=True))
     S_dot = S.diff(t).subs(to_speeds)
     M = lagranges.mass_matrix
     mass_matrix = sp.simplify(S.T * M * S)
@@ -138,7 +138,7 @@ def derive(hub_force: str = "wheel") -> FirstOrderModel:
     rhs_dynamic = sp.Matrix.vstack(S * u, wheel_accelerations, motor_current_rates)
 
     state_symbols = sp.symbols(" ".join(STATE_NAMES), real=True)
-    to_plain = dict(zip([x, y, theta, phi1, phi2, u1, u2, i1, i2], state_symbols))
+    to_plain = dict(zip([x, y, theta, phi1, phi2, u1, u2, i1, i2], state_symbols, strict=True))
     rhs = rhs_dynamic.subs(to_plain)
     free = rhs.free_symbols | mass_matrix.free_symbols
     assert not free & {Ixx, Iyy}, "planar dynamics must not depend on Ixx, Iyy"

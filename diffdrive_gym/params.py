@@ -45,7 +45,8 @@ class RobotParams:
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            is_number = isinstance(value, (int, float, np.floating, np.integer))
+            if isinstance(value, bool) or not is_number:
                 raise ValueError(
                     f"RobotParams.{field.name} must be a real number, got {value!r}"
                 )
@@ -73,7 +74,8 @@ class RobotParams:
                 )
             return cls(**params)
         raise ValueError(
-            f"params must be a RobotParams, a dict of its fields or None, got {type(params).__name__}"
+            "params must be a RobotParams, a dict of its fields or None, "
+            f"got {type(params).__name__}"
         )
 
     def replace(self, **changes: float) -> RobotParams:

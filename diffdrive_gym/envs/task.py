@@ -121,8 +121,25 @@ class LineTask:
             )
 
     def to_array(self) -> np.ndarray:
-        """Packed for the step kernel, float64 (9,), order as in ``envs/kernels.py``."""
-        return np.array([
-            self.control_dt, self.v_max, self.v_ref, self.line_point[0], self.line_point[1],
-            self.line_heading, self.max_cross_track, self.max_heading_error, INTEGRAL_LIMIT,
-        ])
+        """Everything the step kernel needs, float64, in ``TASK_ARRAY_FIELDS`` order."""
+        values = {
+            "control_dt": self.control_dt, "v_max": self.v_max, "v_ref": self.v_ref,
+            "line_x": self.line_point[0], "line_y": self.line_point[1],
+            "line_heading": self.line_heading, "max_cross_track": self.max_cross_track,
+            "max_heading_error": self.max_heading_error, "integral_limit": INTEGRAL_LIMIT,
+            "cross_track_scale": CROSS_TRACK_SCALE, "current_scale": CURRENT_SCALE,
+            "yaw_rate_scale": YAW_RATE_SCALE, "integral_scale": INTEGRAL_SCALE,
+            "observation_bound": OBSERVATION_BOUND, "track_length": TRACK_LENGTH,
+            "speed_width": SPEED_WIDTH, "track_weight": TRACK_WEIGHT,
+            "heading_weight": HEADING_WEIGHT, "effort_weight": EFFORT_WEIGHT,
+        }
+        return np.array([values[name] for name in TASK_ARRAY_FIELDS], dtype=np.float64)
+
+
+TASK_ARRAY_FIELDS: tuple[str, ...] = (
+    "control_dt", "v_max", "v_ref", "line_x", "line_y", "line_heading", "max_cross_track",
+    "max_heading_error", "integral_limit", "cross_track_scale", "current_scale",
+    "yaw_rate_scale", "integral_scale", "observation_bound", "track_length", "speed_width",
+    "track_weight", "heading_weight", "effort_weight",
+)
+"""The step kernel reads task[k] for field k of this tuple (``envs/kernels.py``)."""

@@ -1,0 +1,151 @@
+"""Train PPO (stable-baselines3) on DiffDriveLine-v0 through the batched SB3 adapter.
+
+    python scripts/train_ppo.py --out runs/ppo                 # YAML budget
+    python scripts/train_ppo.py --timesteps 20000 --out /tmp/x # a quick check
+
+Writes to --out: model.zip, vecnormalize.pkl (observation statistics, needed to run the
+policy), best/ (EvalCallback's best model and its statistics), checkpoints/, tb/
+(TensorBoard), evaluations.npz, train_summary.json (steps, wall time, steps/s). Every
+file is written to a temporary name and renamed, so an interrupted run never leaves a
+half-written model. Hyperparameters come from hyperparams/ppo.yml (RL Zoo format).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+import diffdrive_gym
+from diffdrive_gym.sb3 import DiffDriveVecEnv
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_CONFIG = REPO / "hyperparams" / "ppo.yml"
+EVAL_SEED = 10_000  # the fixed evaluation episodes used during training
+
+
+def load_hyperparams(path: Path, env_id: str = diffdrive_gym.ENV_ID) -> dict[str, Any]:
+    """The env's entry of an RL-Zoo YAML file, with its string-encoded dicts evaluated."""
+    with open(path) as handle:
+        config = yaml.safe_load(handle)
+    if env_id not in config:
+        raise ValueError(f"{path} has no entry {env_id!r}; it has {sorted(config)}")
+    hyperparams = dict(config[env_id])
+    for key in ("policy_kwargs", "normalize"):
+        if isinstance(hyperparams.get(key), str):
+            hyperparams[key] = eval(hyperparams[key], {"dict": dict, "nn": torch.nn})  # noqa: S307
+    return hyperparams
+
+
+def atomic_save(save: Any, path: Path) -> None:
+    """Call ``save(tmp_path)`` then rename onto ``path`` (never a half-written file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+class FixedSetEvalCallback(EvalCallback):
+    """EvalCallback whose evaluations all use the same seeded episodes."""
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self.eval_env.seed(EVAL_SEED)
+        return super()._on_step()
+
+
+def make_env(n_envs: int, normalize: dict | bool, training: bool, seed: int) -> VecNormalize:
+    venv = VecMonitor(DiffDriveVecEnv(n_envs))
+    venv.seed(seed)
+    options = normalize if isinstance(normalize, dict) else {}
+    if not normalize:
+        options = {"norm_obs": False, "norm_reward": False}
+    if not training:
+        options = {**options, "norm_reward": False}
+    return VecNormalize(venv, training=training, **options)
+
+
+def train(args: argparse.Namespace) -> dict[str, Any]:
+    hyperparams = load_hyperparams(args.config)
+    n_envs = args.n_envs or int(hyperparams.pop("n_envs"))
+    hyperparams.pop("n_envs", None)
+    timesteps = int(args.timesteps or hyperparams.pop("n_timesteps"))
+    hyperparams.pop("n_timesteps", None)
+    normalize = hyperparams.pop("normalize", False)
+    policy = hyperparams.pop("policy")
+    torch.set_num_threads(args.threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    env = make_env(n_envs, normalize, training=True, seed=args.seed)
+    eval_env = make_env(args.eval_episodes, normalize, training=False, seed=EVAL_SEED)
+    model = PPO(policy, env, seed=args.seed, device="cpu", verbose=0,
+                tensorboard_log=str(out / "tb"), **hyperparams)
+    eval_every = max(1, args.eval_every // n_envs)
+    callbacks = [
+        FixedSetEvalCallback(eval_env, n_eval_episodes=args.eval_episodes,
+                             eval_freq=eval_every, best_model_save_path=str(out / "best"),
+                             log_path=str(out), deterministic=True, verbose=0),
+        CheckpointCallback(save_freq=max(1, args.checkpoint_every // n_envs),
+                           save_path=str(out / "checkpoints"), name_prefix="ppo",
+                           save_vecnormalize=True),
+    ]
+    start = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=callbacks,
+                progress_bar=args.progress_bar)
+    wall = time.perf_counter() - start
+    atomic_save(model.save, out / "model.zip")
+    atomic_save(env.save, out / "vecnormalize.pkl")
+    summary = {
+        "timesteps": int(model.num_timesteps), "n_envs": n_envs, "seed": args.seed,
+        "wall_time_s": wall, "steps_per_s": model.num_timesteps / wall,
+        "best_mean_eval_reward": float(callbacks[0].best_mean_reward),
+        "config": str(args.config), "torch_threads": args.threads,
+    }
+    atomic_save(lambda p: Path(p).write_text(json.dumps(summary, indent=2)),
+                out / "train_summary.json")
+    return summary
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    parser.add_argument("--timesteps", type=int, default=None, help="default: YAML n_timesteps")
+    parser.add_argument("--n-envs", type=int, default=None, help="default: YAML n_envs")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="runs/ppo")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads (1 leaves a core for the env on 2 cores)")
+    parser.add_argument("--eval-every", type=int, default=50_000, help="env steps")
+    parser.add_argument("--eval-episodes", type=int, default=16)
+    parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps")
+    parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
+    args = parser.parse_args(argv)
+    for name in ("timesteps", "n_envs"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    summary = train(parse_args(argv))
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,174 @@
+"""Trajectories: the post's three experiments against scipy, its headline, and stiffness.
+
+``simulate()`` (fixed-step RK4 in the compiled core) is compared with scipy's
+``solve_ivp`` (DOP853, rtol 1e-10) integrating the same equations through the plain-numpy
+evaluator ``codegen.numpy_rhs``. simulate's default step (1 ms for the post's robot) is
+used as it is: its end positions agree with DOP853 to a few nm (measured <= 3e-9 m), far
+inside the 1e-6 m required.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from diffdrive_gym import RobotParams, codegen, core, simulate
+from diffdrive_gym.layout import HUB_FORCE_LAWS, STATE_NAMES
+
+EXPERIMENTS = {
+    # name: (voltages V, t_final s, RobotParams overrides) -- the post's In [25]-[27]
+    "circle_24_20V_30s": ((24.0, 20.0), 30.0, {}),
+    "straight_20V_10s": ((20.0, 20.0), 10.0, {}),
+    "drift_K2_0.99_24V_10s": ((24.0, 24.0), 10.0, {"K2": 0.99}),
+}
+CASES = tuple((law, d) for law in HUB_FORCE_LAWS for d in (0.0, 0.1))
+END_TOLERANCE = 1e-6  # m
+Y = STATE_NAMES.index("y")
+THETA = STATE_NAMES.index("theta")
+
+
+def stacked_rhs(cases, voltages, params_rows):
+    """f(t, z) for several robots stacked in one vector z (n_cases * 9,).
+
+    Rows of the same law are evaluated by one ``codegen.numpy_rhs`` call.
+    """
+    laws = sorted({law for law, _ in cases})
+    functions = {law: codegen.numpy_rhs(law) for law in laws}
+    rows = {law: np.array([k for k, (c, _) in enumerate(cases) if c == law]) for law in laws}
+    volts = np.tile(np.asarray(voltages, dtype=np.float64), (len(cases), 1))
+
+    def rhs(_t: float, z: np.ndarray) -> np.ndarray:
+        states = z.reshape(len(cases), 9)
+        out = np.empty_like(states)
+        for law in laws:
+            k = rows[law]
+            out[k] = functions[law](states[k], volts[k], params_rows[k])
+        return out.reshape(-1)
+
+    return rhs
+
+
+@functools.cache
+def reference_end_states(experiment: str) -> dict[tuple[str, float], np.ndarray]:
+    """End state (9,) of every (law, d) case of one experiment by DOP853, rtol 1e-10.
+
+    The four cases are integrated as one stacked system (a quarter of the numpy call
+    overhead). The shared step is the smallest any case needs; the RMS error norm over
+    36 components can let one case's error reach at most sqrt(4) = 2 times its own
+    tolerance, still ~1e-9 m here.
+    """
+    voltages, t_final, overrides = EXPERIMENTS[experiment]
+    params_rows = np.array([RobotParams(d=d, **overrides).to_array() for _, d in CASES])
+    solution = solve_ivp(
+        stacked_rhs(CASES, voltages, params_rows), (0.0, t_final), np.zeros(9 * len(CASES)),
+        method="DOP853", rtol=1e-10, atol=1e-12,
+    )
+    assert solution.success, solution.message
+    ends = solution.y[:, -1].reshape(len(CASES), 9)
+    return {case: ends[k] for k, case in enumerate(CASES)}
+
+
+@pytest.mark.parametrize("hub_force, d", CASES)
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_simulate_matches_solve_ivp(experiment: str, hub_force: str, d: float) -> None:
+    """End position of simulate() (default dt) within 1e-6 m of DOP853 on the same equations."""
+    voltages, t_final, overrides = EXPERIMENTS[experiment]
+    trajectory = simulate(voltages, t_final, params=RobotParams(d=d, **overrides),
+                          hub_force=hub_force)
+    reference = reference_end_states(experiment)[(hub_force, d)]
+    assert trajectory.t[-1] == t_final
+    distance = np.hypot(*(trajectory.states[-1, :2] - reference[:2]))
+    assert distance <= END_TOLERANCE, f"end position off by {distance:.3g} m"
+    # The wheel rates and currents agree too (relative to their size).
+    np.testing.assert_allclose(trajectory.states[-1, 5:], reference[5:], rtol=1e-7, atol=1e-6)
+    # The robot really moved: the comparison is not between two resting robots.
+    assert np.hypot(*reference[:2]) > 5.0
+
+
+def test_post_headline_drift() -> None:
+    """The post: with K2 = 0.99 at 24/24 V the robot is "2.5 m off course" after 10 s."""
+    trajectory = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="seed")
+    drift = trajectory.states[-1, Y]
+    assert 2.3 <= abs(drift) <= 2.6, f"|y(10 s)| = {abs(drift):.4f} m"
+    assert drift < 0  # the weaker motor 2 sits at +w R.y: the robot veers right
+
+
+@pytest.mark.parametrize("hub_force", HUB_FORCE_LAWS)
+@pytest.mark.parametrize("d", [0.0, 0.1, -0.2])
+@pytest.mark.parametrize("volts", [20.0, 24.0])
+def test_equal_motors_drive_straight(hub_force: str, d: float, volts: float) -> None:
+    """Equal motors and equal voltages: y and theta stay zero (|y| < 1e-9 m) all along."""
+    trajectory = simulate((volts, volts), 10.0, params=RobotParams(d=d), hub_force=hub_force)
+    assert np.max(np.abs(trajectory.states[:, Y])) < 1e-9
+    assert np.max(np.abs(trajectory.states[:, THETA])) < 1e-12
+    assert trajectory.states[-1, 0] > 20.0
+
+
+# Extreme but valid: a 10x faster electrical pole than the post's, a 20x larger
+# resistance, a light and small robot. The fastest pole sits near -1e5 1/s.
+STIFF = RobotParams(L=1e-5, R=1.0, Izz=0.01, m_w=0.1, t_w=0.02, r=0.05, m_b=1.0, w=0.1,
+                    d=0.02, K2=0.99)
+
+
+@pytest.mark.parametrize("hub_force", HUB_FORCE_LAWS)
+def test_stiff_parameters_stay_finite_and_accurate(hub_force: str) -> None:
+    """simulate() picks a stable step for the stiff robot and matches Radau (rtol 1e-10).
+
+    Radau (implicit) instead of DOP853: explicit DOP853 needs ~1e5 steps here. Tolerance:
+    simulate's step (about 14 us) resolves every slow time scale (>= 1 ms) with RK4 local
+    errors ~(h / tau)^5 < 1e-10, and the fast electrical transients are damped by RK4
+    itself (|R(h lambda)| < 1); so 1e-6 m on positions and 1e-6 relative on all states
+    is a generous bound (measured: < 1e-11).
+    """
+    voltages, t_final = np.array([24.0, 20.0]), 0.5
+    trajectory = simulate(tuple(voltages), t_final, params=STIFF, hub_force=hub_force)
+    assert np.all(np.isfinite(trajectory.states))
+    rhs = codegen.numpy_rhs(hub_force)
+    p = STIFF.to_array()
+    solution = solve_ivp(lambda _t, s: rhs(s[None], voltages[None], p[None])[0],
+                         (0.0, t_final), np.zeros(9), method="Radau", rtol=1e-10, atol=1e-12)
+    assert solution.success, solution.message
+    reference = solution.y[:, -1]
+    assert np.hypot(*(trajectory.states[-1, :2] - reference[:2])) <= 1e-6
+    np.testing.assert_allclose(trajectory.states[-1], reference, rtol=1e-6, atol=1e-6)
+    assert np.hypot(*reference[:2]) > 0.1  # it moved
+
+
+def numerical_jacobian(rhs, state: np.ndarray, volts: np.ndarray, params: np.ndarray):
+    """d f / d state (9, 9) by central differences of ``rhs`` (one batched call)."""
+    steps = 1e-6 * np.maximum(1.0, np.abs(state))
+    probes = np.concatenate([state + np.diag(steps), state - np.diag(steps)])
+    values = rhs(probes, volts[None], params[None])
+    return ((values[:9] - values[9:]) / (2.0 * steps[:, None])).T
+
+
+@pytest.mark.parametrize("hub_force", HUB_FORCE_LAWS)
+@pytest.mark.parametrize("params", [RobotParams(), STIFF], ids=["post", "stiff"])
+def test_stable_substeps_keep_rk4_stable(hub_force: str, params: RobotParams) -> None:
+    """For the chosen substep h, |R(margin * lambda * h)| <= 1 at states along a run.
+
+    The eigenvalues come from central differences of ``codegen.numpy_rhs`` at states
+    sampled along an actual trajectory (not the package's probe states). The choice is
+    also the fewest substeps: one fewer breaks the margin at the package's probe states.
+    """
+    control_dt, v_max, margin = 0.05, 24.0, core.STABILITY_MARGIN
+    p = params.to_array()
+    n = core.stable_substeps(p[None], control_dt, v_max, hub_force)
+    h = control_dt / n
+    volts = np.array([v_max, -v_max / 2])
+    trajectory = simulate(tuple(volts), 0.5, params=params, hub_force=hub_force, dt=h)
+    assert np.all(np.isfinite(trajectory.states))
+    rhs = codegen.numpy_rhs(hub_force)
+    samples = trajectory.states[:: max(1, len(trajectory.t) // 20)]
+    eigenvalues = np.concatenate([
+        np.linalg.eigvals(numerical_jacobian(rhs, s, volts, p)) for s in samples
+    ])
+    assert np.max(np.abs(eigenvalues)) > 100.0  # the electrical pole is in there
+    assert np.max(core.rk4_stability(margin * eigenvalues * h)) <= 1.0 + 1e-9
+    if n > 1:
+        probe_eigenvalues = core.fastest_eigenvalues(p[None], v_max, hub_force)
+        fewer = control_dt / (n - 1)
+        assert np.max(core.rk4_stability(margin * probe_eigenvalues * fewer)) > 1.0
