@@ -66,7 +66,7 @@ class RobotBatch:
     Arrays (row j = robot j): states (n, 9), params (n, 11), memory (n, 3) (cross-track
     integral, previous actions), obs (n, 12) float32, reward (n,), status (n,) (0 running,
     1 off the line, 2 heading, 3 non-finite), errors (n, 3) (cross-track m, heading rad,
-    speed m/s).
+    speed m/s), elapsed (n,) control steps since the robot's episode began.
     """
 
     def __init__(self, n: int, task: LineTask, params: RobotParams, hub_force: str) -> None:
@@ -83,6 +83,7 @@ class RobotBatch:
         self.reward = np.zeros(n)
         self.status = np.zeros(n, dtype=np.int64)
         self.errors = np.zeros((n, 3))
+        self.elapsed = np.zeros(n, dtype=np.int64)  # control steps since each robot's reset
         lo, hi = task.motor_constant_range
         corners = np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)])
         self.n_substeps = self._substeps_for(corners)
@@ -152,6 +153,7 @@ class RobotBatch:
         self.memory[j] = 0.0
         self.reward[j] = 0.0
         self.status[j] = 0
+        self.elapsed[j] = 0
 
     def observe(self, rows: np.ndarray) -> None:
         """Recompute errors and observations of ``rows`` (int64 indices) after resets."""
@@ -169,3 +171,4 @@ class RobotBatch:
         )
         if code != 0:
             raise ValueError(f"action must be finite (values in [-1, 1]), got {actions.tolist()}")
+        self.elapsed += 1

@@ -202,4 +202,5 @@ def draw_robot(renderer: Any, batch: RobotBatch, j: int) -> np.ndarray | None:
         pose=state[:3], wheel_angles=state[3:5], line_point=batch.task.line_point,
         line_heading=batch.task.line_heading, half_width=params.w, wheel_radius=params.r,
         cross_track_error=float(batch.errors[j, 0]), speed=float(batch.errors[j, 2]),
+        time=batch.elapsed[j] * batch.task.control_dt, wheel_thickness=params.t_w,
     )

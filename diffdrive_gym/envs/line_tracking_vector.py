@@ -89,7 +89,6 @@ class LineTrackingVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
-        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._all_rows = np.arange(self.num_envs, dtype=np.int64)
         self._renderer = None
@@ -108,7 +107,6 @@ class LineTrackingVectorEnv(VectorEnv):
         for j in range(self.num_envs):
             self.batch.reset_row(j, self._rngs[j], checked)
         self.batch.observe(self._all_rows)
-        self._elapsed[:] = 0
         self._needs_reset[:] = False
         if self._renderer is not None:
             self._renderer.reset()
@@ -119,9 +117,8 @@ class LineTrackingVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         batch = self.batch
         batch.step(as_action_array(actions, (self.num_envs, 2)))
-        self._elapsed += 1
         terminated = batch.status != 0
-        truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
+        truncated = (batch.elapsed >= self.max_episode_steps) & ~terminated
         reward = batch.reward.copy()
         restarting = np.flatnonzero(self._needs_reset)
         if restarting.size:
@@ -140,7 +137,6 @@ class LineTrackingVectorEnv(VectorEnv):
         for j in rows:
             self.batch.reset_row(j, self._rngs[j], {})
         self.batch.observe(rows)
-        self._elapsed[rows] = 0
         self._needs_reset[rows] = False
         if self._renderer is not None and 0 in rows:
             self._renderer.reset()
