@@ -172,8 +172,8 @@ def kernel_source(hub_force: str) -> tuple[str, int]:
     const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
     subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
     # Parameters that the state-dependent part uses as they are ride along in c.
-    passed = sorted(set().union(*(e.free_symbols for e in reduced)) & parameters,
-                    key=model.parameters.index)
+    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
+    passed = sorted(used & parameters, key=model.parameters.index)
     constant_symbols = [*table.values(), *passed]
 
     lines = ["@kernel()", "def constants(p, c):"]

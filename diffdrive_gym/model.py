@@ -70,6 +70,11 @@ def hub_force_magnitude(hub_force: str, torque: sp.Expr, r: sp.Expr) -> sp.Expr:
     return torque / r if hub_force == "wheel" else r * torque
 
 
+def _tidy(matrix: sp.Matrix) -> sp.Matrix:
+    """Cancel cos^2 + sin^2 and collect; a second where ``simplify`` takes several."""
+    return matrix.applyfunc(lambda e: sp.factor_terms(sp.trigsimp(sp.expand(e))))
+
+
 @functools.cache
 def derive(hub_force: str = "wheel") -> FirstOrderModel:
     """Derive the minimal first-order model for one hub-force law (about a second)."""
@@ -127,8 +132,8 @@ def derive(hub_force: str = "wheel") -> FirstOrderModel:
     to_speeds = dict(zip(qdot, S * u, strict=True))
     S_dot = S.diff(t).subs(to_speeds)
     M = lagranges.mass_matrix
-    mass_matrix = sp.simplify(S.T * M * S)
-    forcing = sp.simplify(S.T * (lagranges.forcing.subs(to_speeds) - M * S_dot * u))
+    mass_matrix = _tidy(S.T * M * S)
+    forcing = _tidy(S.T * (lagranges.forcing.subs(to_speeds) - M * S_dot * u))
     wheel_accelerations = mass_matrix.LUsolve(forcing)
 
     motor_current_rates = sp.Matrix([

@@ -4,7 +4,7 @@
 #       --conf-file hyperparams/ppo.yml               (the Zoo's own vectorisation)
 DiffDriveLine-v0:
   n_envs: 32
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
