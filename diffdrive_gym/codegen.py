@@ -5,7 +5,8 @@
 kernel functions, all compiled by numba in one source file so that calls between them
 are direct and inlinable. Kernel functions are written in plain Python in the layers
 below (``core``, ``envs``), marked with :func:`kernel`, and may use only ``math``,
-``np``, ``rhs`` and the kernels listed before them.
+``np``, ``rhs``, ``constants``, the compile-time integers ``N_STATES`` and
+``N_CONSTANTS``, and the kernels listed before them.
 
 The generated file lives in a cache directory (``$DIFFDRIVE_GYM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/diffdrive_gym``, else ``~/.cache/diffdrive_gym``); its name is a hash
@@ -192,7 +193,10 @@ def kernel_source(hub_force: str) -> tuple[str, int]:
 
 def _module_text(hub_force: str, sources: Sequence[str]) -> str:
     source, n_constants = kernel_source(hub_force)
-    header = _HEADER.format(hub_force=hub_force) + f"N_CONSTANTS = {n_constants}\n"
+    header = _HEADER.format(hub_force=hub_force) + (
+        f"N_STATES = {N_STATES}  # compile-time constants: loops over them unroll\n"
+        f"N_CONSTANTS = {n_constants}\n"
+    )
     body = "\n\n".join([header, source, *sources])
     checksum = hashlib.sha256(body.encode()).hexdigest()
     return f"{_CHECKSUM_PREFIX}{checksum}\n{body}"

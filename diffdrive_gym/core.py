@@ -12,6 +12,7 @@ eigenvalues of the model's Jacobian for the parameters actually in use, with a m
 
 from __future__ import annotations
 
+import functools
 import math
 from types import ModuleType
 
@@ -30,7 +31,7 @@ def rk4_step(s, v, c, h, k1, k2, k3, k4, tmp):
 
     c: the robot's ``constants(p, c)`` vector; k1..k4, tmp: scratch of s's shape.
     """
-    n = s.shape[0]
+    n = N_STATES  # noqa: F821 - a compile-time constant of the generated module
     rhs(s, v, c, k1)  # noqa: F821 - rhs and constants are generated from the model
     for m in range(n):
         tmp[m] = s[m] + 0.5 * h * k1[m]
@@ -87,7 +88,7 @@ def rhs_batch(states, volts, params, out):
 @kernel("void(float64[::1], float64[::1], float64[::1], float64[:, ::1])")
 def rhs_jacobian(s, v, p, jac):
     """d rhs / d state by central differences: jac[i, k] = d f_i / d s_k, shape (9, 9)."""
-    n = s.shape[0]
+    n = N_STATES  # noqa: F821
     c = np.empty(N_CONSTANTS)  # noqa: F821
     constants(p, c)  # noqa: F821
     probe = s.copy()
@@ -104,12 +105,20 @@ def rhs_jacobian(s, v, p, jac):
             jac[i, k] = (forward[i] - backward[i]) / (2.0 * step)
 
 
-CORE_KERNELS = (rk4_step, rk4_advance, rk4_trajectory, rhs_batch, rhs_jacobian)
+CORE_KERNELS = (rk4_step, rk4_trajectory, rhs_jacobian)
+"""What ``simulate()`` and ``stable_substeps`` need: compiled first, so a cold start is short."""
+BATCH_KERNELS = (rk4_step, rk4_advance, rhs_batch)
+"""The batched entry points (many robots, each with its own parameters)."""
 
 
 def kernels(hub_force: str = "wheel") -> ModuleType:
-    """The compiled core for one hub-force law (see :func:`codegen.load_kernels`)."""
+    """``rk4_trajectory`` and ``rhs_jacobian`` for one hub-force law (``codegen.load_kernels``)."""
     return load_kernels(hub_force, CORE_KERNELS)
+
+
+def batch_kernels(hub_force: str = "wheel") -> ModuleType:
+    """``rk4_advance`` and ``rhs_batch`` for one hub-force law."""
+    return load_kernels(hub_force, BATCH_KERNELS)
 
 
 def rk4_stability(z: np.ndarray) -> np.ndarray:
@@ -153,9 +162,19 @@ def stable_substeps(
     """Fewest RK4 substeps per control step that keep margin * lambda * h stable.
 
     params: (n, 11) every parameter row the integrator will see; v_max: V, the largest
-    voltage magnitude applied (sets the probe speeds).
+    voltage magnitude applied (sets the probe speeds). A pure function of its arguments,
+    memoised: repeated calls with the same robots cost a dictionary look-up.
     """
-    eigenvalues = fastest_eigenvalues(params, v_max, hub_force)
+    rows = np.unique(np.ascontiguousarray(np.atleast_2d(params), dtype=np.float64), axis=0)
+    return _stable_substeps(rows.tobytes(), rows.shape, float(control_dt), float(v_max),
+                            hub_force, float(margin))
+
+
+@functools.lru_cache(maxsize=1024)
+def _stable_substeps(rows_bytes: bytes, shape: tuple[int, int], control_dt: float,
+                     v_max: float, hub_force: str, margin: float) -> int:
+    rows = np.frombuffer(rows_bytes).reshape(shape)
+    eigenvalues = fastest_eigenvalues(rows, v_max, hub_force)
     largest = float(np.max(np.abs(eigenvalues)))
     if not math.isfinite(largest):
         raise ValueError("params give a non-finite Jacobian; check RobotParams")

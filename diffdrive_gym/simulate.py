@@ -12,8 +12,8 @@ from diffdrive_gym import core
 from diffdrive_gym.layout import N_INPUTS, N_STATES, STATE_NAMES, check_hub_force
 from diffdrive_gym.params import RobotParams
 
-MAX_DEFAULT_DT = 1e-3
-"""s, the default step is the stable RK4 step but never longer than this."""
+MAX_DEFAULT_DT = 0.01
+"""s, the default step is the RK4-stable step (margin 2) but never longer than this."""
 
 Voltages = Sequence[float] | np.ndarray | Callable[[float], Sequence[float]]
 
@@ -80,8 +80,10 @@ def simulate(
         t_final: s, > 0.
         params: a RobotParams, a dict of its fields, or None for the post's robot.
         hub_force: "wheel" (tau/r, default) or "seed" (r*tau, as in the post).
-        dt: s, integration step and sample interval. Default: the RK4-stable step for
-            these parameters (with margin 2), at most 1 ms, shortened to divide t_final.
+        dt: s, integration step and sample interval. Default: the longest step that
+            divides t_final and keeps RK4 stable with margin 2 for these parameters
+            (``core.stable_substeps``), at most 10 ms. Given a dt, it is shortened to
+            divide t_final.
         x0: the initial state, 9 numbers in ``layout.STATE_NAMES`` order.
 
     Returns:
@@ -94,11 +96,13 @@ def simulate(
         raise ValueError(f"t_final must be a finite number > 0 s, got {t_final!r}")
     if dt is None:
         v_max = max(1.0, _max_abs_voltage(voltages))
-        substeps = core.stable_substeps(params.to_array()[None], MAX_DEFAULT_DT, v_max, hub_force)
-        dt = MAX_DEFAULT_DT / substeps
-    elif not (math.isfinite(dt) and 0 < dt <= t_final):
+        stable_steps = core.stable_substeps(params.to_array()[None], t_final, v_max, hub_force)
+        n_steps = max(stable_steps, math.ceil(t_final / MAX_DEFAULT_DT - 1e-9))
+    elif not (isinstance(dt, (int, float, np.floating, np.integer)) and math.isfinite(dt)
+              and 0 < dt <= t_final):
         raise ValueError(f"dt must be in (0, t_final={t_final}] s, got {dt!r}")
-    n_steps = math.ceil(t_final / dt - 1e-9)
+    else:
+        n_steps = math.ceil(t_final / dt - 1e-9)
     t = np.linspace(0.0, float(t_final), n_steps + 1)
     volts = _volts_table(voltages, t)
     states = np.empty((n_steps + 1, N_STATES))

@@ -111,6 +111,8 @@ def _format(value: float, unit: str) -> str:
         if value < 1.0:
             return f"{value * 1e3:.2f} ms"
         return f"{value:.2f} s"
+    if unit == "m":
+        return f"{value:.6g} {unit}"
     if abs(value) >= 1e4:
         return f"{value:,.0f} {unit}"
     return f"{value:.4g} {unit}"
@@ -219,6 +221,18 @@ def run_simulate_drift(dt: float | None = None) -> diffdrive_gym.Trajectory:
     return simulate(DRIFT_VOLTS, DRIFT_T_FINAL, params=DRIFT_PARAMS, hub_force="seed", dt=dt)
 
 
+def count_post_evaluations(rhs_func: post_method.RhsFunction) -> int:
+    """How many times odeint evaluates the post's rhs in the drift run."""
+    calls = [0]
+
+    def counting(*arguments: float) -> np.ndarray:
+        calls[0] += 1
+        return rhs_func(*arguments)
+
+    run_post_drift(counting)
+    return calls[0]
+
+
 @section("drift", "the post's 10 s drift run: simulate() vs the post's odeint method")
 def bench_drift(ctx: Context) -> None:
     report = ctx.report
@@ -249,6 +263,15 @@ def bench_drift(ctx: Context) -> None:
     report.value("y(10 s) simulate() env dt", float(y_env), "m",
                  f"relative difference to post {abs(y_env / y_post - 1):.1e}")
 
+    post_evaluations = count_post_evaluations(ctx.post_rhs())
+    sim_evaluations = 4 * (len(run_simulate_drift().t) - 1)  # classical RK4: 4 per step
+    env_evaluations = 4 * (len(run_simulate_drift(env_dt).t) - 1)
+    report.value("post: rhs evaluations (odeint, LSODA)", post_evaluations, "calls")
+    report.value("simulate(): rhs evaluations, default dt", sim_evaluations, "calls")
+    report.value("simulate(): rhs evaluations, env dt", env_evaluations, "calls")
+    report.ratio("per rhs evaluation: post / compiled",
+                 post_seconds / post_evaluations, sim_seconds / sim_evaluations,
+                 baseline="wall time per evaluation, integrator overhead included")
     report.ratio("speedup: odeint run / simulate()", post_seconds, sim_seconds,
                  baseline="post odeint run vs simulate(), both warm", target=1000)
     report.ratio("speedup: odeint run / simulate(env dt)", post_seconds, env_seconds,
@@ -291,7 +314,7 @@ def bench_batch(ctx: Context) -> None:
 
     report = ctx.report
     hub_force = "wheel"
-    kernels = core.kernels(hub_force)
+    kernels = core.batch_kernels(hub_force)
     reference_rhs = numpy_rhs(hub_force)
     budget = 0.1 if ctx.quick else 0.3
     post_rate = (DRIFT_T_FINAL / CONTROL_DT) / ctx.post_run_seconds()
@@ -435,6 +458,7 @@ def machine_info() -> dict[str, Any]:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "cpu_count": os.cpu_count(),
+        "load_average_1min_at_start": os.getloadavg()[0],  # other jobs share the machine
         "numpy": np.__version__,
         "numba": numba.__version__,
         "scipy": scipy.__version__,
@@ -484,7 +508,11 @@ def main(argv: list[str] | None = None) -> int:
         ctx.report.begin(entry.name, entry.title)
         section_start = time.perf_counter()
         entry.function(ctx)
-        ctx.report.sections[entry.name]["section_seconds"] = time.perf_counter() - section_start
+        elapsed = time.perf_counter() - section_start
+        load = os.getloadavg()[0]
+        ctx.report.sections[entry.name].update(section_seconds=elapsed, load_average_1min=load)
+        print(f"  ({entry.name}: {elapsed:.1f} s; 1-min load average {load:.2f} on "
+              f"{os.cpu_count()} cores: other jobs inflate the timings)")
     total = time.perf_counter() - start
     print(f"\ntotal benchmark time {total:.1f} s")
     if args.json:

@@ -116,11 +116,11 @@ def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: in
 
 
 COLUMNS = [
-    ("mean |e| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
+    ("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
     ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3f}"),
     ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3f}"),
     ("post case ss RMS e (cm)", "post_case_ss_rms_cte_m", 100.0, "{:.3f}"),
-    ("mean |v - v_ref| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
+    ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
     ("distance (m)", "distance_m", 1.0, "{:.2f}"),
     ("effort", "effort", 1.0, "{:.3f}"),
     ("return", "return", 1.0, "{:.1f}"),
@@ -169,17 +169,14 @@ def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for name, runs in episodes.items():
-        axes[0].plot(runs[0].t, 100 * runs[0].cross_track_error, label=name)
-        worst = max(runs[1:], key=lambda r: np.mean(np.abs(r.cross_track_error)),
-                    default=runs[0])
-        axes[1].plot(runs[1].t, 100 * runs[1].cross_track_error, label=name)
-        del worst
-    axes[0].set_title("post's case")
-    axes[1].set_title(f"{episodes[next(iter(episodes))][1].name}: offset start")
-    for ax in axes:
+        for ax, run in zip(axes, runs[:2], strict=False):
+            ax.plot(run.t, 100 * run.cross_track_error, label=name)
+    first_runs = episodes[next(iter(episodes))]
+    for ax, run in zip(axes, first_runs[:2], strict=False):
+        ax.set_title(run.name)
         ax.set_xlabel("t (s)")
-        ax.set_ylabel("cross-track error (cm)")
-        ax.set_symlog = ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylabel("cross-track error (cm), symlog")
+        ax.set_yscale("symlog", linthresh=0.1)
         ax.grid(alpha=0.3)
         ax.legend()
     paths.append(out / "cross_track_error.png")

@@ -105,7 +105,7 @@ class RobotBatch:
         return task
 
     def _load_kernels(self) -> None:
-        self._kernels = load_kernels(self.hub_force, core.CORE_KERNELS + ENV_KERNELS)
+        self._kernels = load_kernels(self.hub_force, (core.rk4_step, *ENV_KERNELS))
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()

@@ -98,7 +98,8 @@ def observe_rows(states, params, memory, task, obs, errors, rows):
 def step_batch(states, actions, params, task, n_sub, memory, obs, reward, status, errors):
     """One control step of every robot. Returns -1 (and changes nothing) if an action is
     not finite, else 0. Actions are clipped to [-1, 1] and scaled by v_max."""
-    n, n_states = states.shape
+    n = states.shape[0]
+    n_states = N_STATES  # noqa: F821 - a compile-time constant of the generated module
     for j in range(n):
         if not (math.isfinite(actions[j, 0]) and math.isfinite(actions[j, 1])):
             return -1

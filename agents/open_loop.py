@@ -1,0 +1,40 @@
+"""The post's way: constant voltages, no feedback."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.base import Agent, check_observation
+from diffdrive_gym.params import RobotParams
+
+
+class OpenLoopAgent(Agent):
+    """Constant voltages V1 = K1 v_ref / r, V2 = K2 v_ref / r of the *nominal* motors.
+
+    In the model's steady state the motors carry no current, so phi_i' = V_i / K_i and
+    v = r phi': with K1 = K2 = 1 this drives straight at ``v_ref``. When the true motor
+    constants differ (the post's K2 = 0.99), the wheels turn at different rates and the
+    robot drifts off the line on a circle, as the post showed (about 2.5 m in 10 s with
+    its hub-force law). The observation is checked but not used.
+    """
+
+    name = "open_loop"
+
+    def __init__(
+        self,
+        v_ref: float = 2.0,
+        v_max: float = 24.0,
+        control_dt: float = 0.05,
+        params: RobotParams | dict | None = None,
+        hub_force: str = "wheel",
+    ) -> None:
+        super().__init__(v_ref, v_max, control_dt, params, hub_force)
+        rates = np.full(2, self.settings.wheel_rate)
+        self._action = self.to_action(self.feedforward_volts(rates))
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        check_observation(obs)
+        return self._action.copy()

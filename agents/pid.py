@@ -1,0 +1,125 @@
+"""PID line follower: a lateral/heading loop with integral action and a speed PI loop."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from agents.base import Agent, Integrator, coerce_options, decode, positive_number
+from diffdrive_gym.envs.task import INTEGRAL_LIMIT
+from diffdrive_gym.params import RobotParams
+
+
+@dataclasses.dataclass(frozen=True)
+class PIDGains:
+    """Gains of :class:`PIDAgent`, tuned on the nominal robot (K1 = K2 = 1, "wheel").
+
+    | gain | default | unit | role |
+    |------|---------|------|------|
+    | ``lateral_p`` | 12.0 | 1/s^2 | lateral acceleration per m of cross-track error e |
+    | ``lateral_d`` | 6.0 | 1/s | per m/s of e' = v_ref sin(psi) (heading error psi) |
+    | ``lateral_i`` | 8.0 | 1/s^3 | per m s of the integral of e (own integrator) |
+    | ``integral_band`` | 0.1 | m | e is integrated only while abs(e) <= this |
+    | ``max_heading`` | 0.7 | rad | the heading the lateral loop may ask for |
+    | ``speed_p`` | 0.5 | - | forward-speed command per m/s of speed error |
+    | ``speed_i`` | 5.0 | 1/s | per m of integrated speed error (own integrator) |
+    | ``max_speed_correction`` | 0.25 | of v_ref | anti-windup bound of the speed I-term |
+
+    The lateral loop is a PID on e with the derivative measured, not differenced:
+    e' = v sin(psi). On the linearised kinematics (e'' = v_ref * yaw rate) it places a
+    triple pole at s = -2 1/s: s^3 + d s^2 + p s + i = (s + 2)^3. Written as a cascade,
+    the P and I terms set a heading reference sin(psi_ref) = -(p e + i int e) / (d v_ref),
+    bounded by ``max_heading`` so large offsets are approached at a fixed angle, and the
+    D gain turns the heading error into a yaw-rate command.
+
+    The integral is taken only near the line (``integral_band``): integrating the
+    transient of a 0.5 m start would overshoot the line by about a quarter of the
+    offset; conditional integration cuts that to a few cm and halves the settling time,
+    while still cancelling the yaw-rate bias of mismatched motors (without it, a
+    K2 = 0.9 motor would leave a steady error of about 3 cm, well inside the band).
+
+    The mapping to voltages assumes the wheels follow their commanded rates within a
+    control step, true for the default "wheel" hub-force law (wheel-speed time constant
+    0.03 s). With the post's "seed" law (0.5 s and 1.4 s) these gains do not settle
+    (about 0.5 m RMS error, no termination); the LQR, designed from the model, does.
+    """
+
+    lateral_p: float = 12.0
+    lateral_d: float = 6.0
+    lateral_i: float = 8.0
+    integral_band: float = 0.1
+    max_heading: float = 0.7
+    speed_p: float = 0.5
+    speed_i: float = 5.0
+    max_speed_correction: float = 0.25
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            object.__setattr__(self, field.name,
+                               positive_number(f"PIDGains.{field.name}", getattr(self, field.name)))
+        if self.max_heading >= math.pi / 2:
+            raise ValueError(
+                f"PIDGains.max_heading must be in (0, pi/2) rad, got {self.max_heading!r}"
+            )
+
+
+class PIDAgent(Agent):
+    """Lateral/heading PID plus forward-speed PI, mapped to the two motor voltages.
+
+    Per step (units SI, decoded from the observation; see :class:`PIDGains`):
+
+        sin(psi_ref) = clip(-(p e + i E) / (d v_ref), +-sin(max_heading))
+        yaw-rate command  w = d (sin(psi_ref) - sin(psi))
+        speed command     u = v_ref - kp (v - v_ref) - ki Z,   Z = int (v - v_ref) dt
+        wheel rates       phi1' = (u + w_half w) / r,  phi2' = (u - w_half w) / r
+        voltages          V_i = K_i phi_i'  (nominal K_i: the steady state, no current)
+
+    where w_half is half the wheel base, E = int e dt the agent's cross-track integral
+    (taken only while abs(e) <= ``integral_band``, clipped like the env's, obs 11, to
+    +-2 m s; it cancels the yaw-rate bias of mismatched motors) and Z its speed integral
+    (cancels the speed bias; bounded so that ki Z <= ``max_speed_correction`` v_ref).
+    Both are reset by :meth:`reset`. The voltages are clipped to +-v_max.
+    """
+
+    name = "pid"
+
+    def __init__(
+        self,
+        v_ref: float = 2.0,
+        v_max: float = 24.0,
+        control_dt: float = 0.05,
+        params: RobotParams | dict | None = None,
+        hub_force: str = "wheel",
+        gains: PIDGains | dict | None = None,
+    ) -> None:
+        super().__init__(v_ref, v_max, control_dt, params, hub_force)
+        self.gains = gains = coerce_options(PIDGains, gains, "gains")
+        dt = self.settings.control_dt
+        self.cross_track_integral = Integrator(dt, INTEGRAL_LIMIT, gains.integral_band)
+        self.speed_integral = Integrator(
+            dt, gains.max_speed_correction * self.settings.v_ref / gains.speed_i)
+
+    def reset(self) -> None:
+        self.cross_track_integral.reset()
+        self.speed_integral.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        m = decode(obs, self.settings)
+        g, s = self.gains, self.settings
+        v_ref = s.v_ref
+        # Lateral loop: heading reference from P + I, yaw rate from the heading error.
+        integral = self.cross_track_integral.update(m.cross_track_error)
+        limit = math.sin(g.max_heading)
+        demand = -(g.lateral_p * m.cross_track_error + g.lateral_i * integral) \
+            / (g.lateral_d * v_ref)
+        yaw_rate = g.lateral_d * (min(max(demand, -limit), limit) - math.sin(m.heading_error))
+        # Speed loop.
+        speed_error = m.speed - v_ref
+        speed_integral = self.speed_integral.update(speed_error)
+        speed = v_ref - g.speed_p * speed_error - g.speed_i * speed_integral
+        # Unicycle -> wheel rates: v = r (phi1' + phi2') / 2, yaw rate = r (phi1' - phi2') / 2w.
+        half_track = s.params.w * yaw_rate
+        rates = np.array([speed + half_track, speed - half_track]) / s.params.r
+        return self.to_action(self.feedforward_volts(rates))
