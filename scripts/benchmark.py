@@ -445,6 +445,154 @@ def bench_startup(ctx: Context) -> None:
     report.ratio("warm / bare interpreter", warm, bare, baseline="python -c pass")
 
 
+# --------------------------------------------------------------------------- env
+
+ENV_SIZES = (1, 16, 256, 1024)
+
+
+def pendulum_rate(ctx: Context, budget: float) -> float:
+    """Gymnasium's Pendulum-v1, unwrapped, fixed action: steps/s (the per-step baseline)."""
+    import gymnasium as gym
+
+    def measure() -> float:
+        env = gym.make("Pendulum-v1").unwrapped
+        env.reset(seed=0)
+        action = np.array([0.5], dtype=np.float32)
+        return statistics.median(
+            rate_per_second(lambda: env.step(action), 1, budget) for _ in range(ctx.repeats(5, 3)))
+
+    return ctx.shared("pendulum_rate", measure)
+
+
+@section("env", "single env: DiffDriveLine-v0 steps/s vs Gymnasium's Pendulum-v1")
+def bench_env(ctx: Context) -> None:
+    from diffdrive_gym.envs import LineTrackingEnv
+
+    report = ctx.report
+    budget = 0.2 if ctx.quick else 0.5
+    env = LineTrackingEnv()
+    env.reset(seed=0)
+    action = np.array([0.5, 0.5], dtype=np.float32)
+    ours = statistics.median(
+        rate_per_second(lambda: env.step(action), 1, budget) for _ in range(ctx.repeats(5, 3)))
+    pendulum = pendulum_rate(ctx, budget)
+    report.value("Pendulum-v1 (unwrapped)", pendulum, "steps/s")
+    report.value("DiffDriveLine-v0 (unwrapped)", ours, "steps/s",
+                 f"{env.batch.n_substeps} RK4 substeps per step")
+    report.ratio("single env / Pendulum-v1", ours, pendulum,
+                 baseline="both unwrapped, fixed action", target=1.5)
+
+
+@section("vector", "vector env: env-steps/s vs Pendulum-v1, CartPoleVectorEnv and the bare core")
+def bench_vector(ctx: Context) -> None:
+    from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
+
+    from diffdrive_gym.envs import LineTrackingVectorEnv
+
+    report = ctx.report
+    budget = 0.2 if ctx.quick else 0.5
+    pendulum = pendulum_rate(ctx, budget)
+    report.value("Pendulum-v1 (unwrapped, single)", pendulum, "steps/s")
+    for n in ENV_SIZES:
+        venv = LineTrackingVectorEnv(n)
+        venv.reset(seed=0)
+        actions = np.full((n, 2), 0.5, dtype=np.float32)
+        ours = statistics.median(rate_per_second(lambda venv=venv, a=actions: venv.step(a), n,
+                                                 budget) for _ in range(ctx.repeats(5, 3)))
+        cartpole = CartPoleVectorEnv(num_envs=n)
+        cartpole.reset(seed=0)
+        pushes = np.ones(n, dtype=np.int64)
+        cart = statistics.median(rate_per_second(lambda c=cartpole, a=pushes: c.step(a), n,
+                                                 budget) for _ in range(ctx.repeats(5, 3)))
+        batch = venv.batch
+        kernels = core.batch_kernels(batch.hub_force)
+        states, volts = batch.states.copy(), np.full((n, 2), 12.0)
+        h = batch.task.control_dt / batch.n_substeps
+        def bare_step(s=states, v=volts, p=batch.params, h=h, k=batch.n_substeps,
+                      advance=kernels.rk4_advance):
+            advance(s, v, p, h, k)
+
+        bare = statistics.median(rate_per_second(bare_step, n, budget)
+                                 for _ in range(ctx.repeats(5, 3)))
+        report.value(f"N = {n:4d}: LineTrackingVectorEnv", ours, "env-steps/s")
+        report.value(f"N = {n:4d}: CartPoleVectorEnv", cart, "env-steps/s")
+        report.value(f"N = {n:4d}: bare core rk4_advance", bare, "robot-steps/s",
+                     f"same robots, {batch.n_substeps} substeps")
+        report.ratio(f"N = {n:4d}: vector env / Pendulum-v1", ours, pendulum,
+                     baseline="env-steps/s vs single Pendulum steps/s",
+                     target=10.0 if n == ENV_SIZES[-1] else None)
+        report.ratio(f"N = {n:4d}: vector env / CartPoleVectorEnv", ours, cart,
+                     baseline="Gymnasium's own batched env (far simpler physics)")
+        report.ratio(f"N = {n:4d}: cost per robot-step, env / bare core", bare, ours,
+                     baseline="1.0 = no env overhead; target within 1.3x",
+                     target=None)
+        if n == ENV_SIZES[-1]:
+            report.ratio("N = 1024: 1.3 / (env cost / core cost)", 1.3 * ours, bare,
+                         baseline="target: env within 1.3x of the bare core", target=1.0)
+
+
+@section("sb3", "SB3 adapter overhead over the raw vector env (N = 1024)")
+def bench_sb3(ctx: Context) -> None:
+    from diffdrive_gym.envs import LineTrackingVectorEnv
+    from diffdrive_gym.sb3 import DiffDriveVecEnv
+
+    report = ctx.report
+    budget = 0.3 if ctx.quick else 1.0
+    n = 1024
+    actions = np.full((n, 2), 0.5, dtype=np.float32)
+    raw = LineTrackingVectorEnv(n)
+    raw.reset(seed=0)
+    adapter = DiffDriveVecEnv(n)
+    adapter.seed(0)
+    adapter.reset()
+    raw_rate, adapter_rate = [], []
+    for _ in range(ctx.repeats(5, 3)):  # interleaved, so load changes hit both alike
+        raw_rate.append(rate_per_second(lambda: raw.step(actions), n, budget))
+        adapter_rate.append(rate_per_second(lambda: adapter.step(actions), n, budget))
+    raw_median, adapter_median = statistics.median(raw_rate), statistics.median(adapter_rate)
+    report.value("LineTrackingVectorEnv.step", raw_median, "env-steps/s")
+    report.value("DiffDriveVecEnv.step (SB3 VecEnv)", adapter_median, "env-steps/s",
+                 "episodes end and restart as in training (400-step limit)")
+    overhead = raw_median / adapter_median - 1.0
+    report.value("adapter overhead", 100 * overhead, "%")
+    report.ratio("1.2 / (adapter cost / raw cost)", 1.2 * adapter_median, raw_median,
+                 baseline="target: adapter adds <= 20 %", target=1.0)
+
+
+MEMORY_CODE = """\
+import json, resource, tracemalloc
+import numpy as np
+from diffdrive_gym.envs import LineTrackingVectorEnv
+LineTrackingVectorEnv(1).reset(seed=0)  # imports and loads the compiled kernels
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+tracemalloc.start()
+venv = LineTrackingVectorEnv(1024)
+venv.reset(seed=0)
+actions = np.full((1024, 2), 0.5, dtype=np.float32)
+for _ in range(450):  # past the 400-step limit: autoresets included
+    venv.step(actions)
+traced_peak = tracemalloc.get_traced_memory()[1]
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"before_kib": before, "after_kib": after, "traced_peak_b": traced_peak}))
+"""
+
+
+@section("memory", "memory of the N = 1024 vector env (fresh process)")
+def bench_memory(ctx: Context) -> None:
+    report = ctx.report
+    _, out = time_process(MEMORY_CODE, dict(os.environ))
+    mib = 2**20
+    traced = out["traced_peak_b"] / mib
+    added_rss = (out["after_kib"] - out["before_kib"]) / 1024
+    report.value("process peak RSS before the env", out["before_kib"] / 1024, "MiB",
+                 "python + numpy + numba/LLVM + gymnasium + loaded kernels")
+    report.value("process peak RSS after N = 1024, 450 steps", out["after_kib"] / 1024, "MiB")
+    report.value("peak RSS added by the N = 1024 env", added_rss, "MiB")
+    report.value("peak Python/numpy allocations of the env", traced, "MiB", "tracemalloc")
+    report.ratio("200 MB / env's peak allocations", 200e6 / mib, max(traced, added_rss),
+                 baseline="target: the N = 1024 env uses < 200 MB", target=1.0)
+
+
 # --------------------------------------------------------------------------- main
 
 
