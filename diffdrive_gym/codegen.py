@@ -221,6 +221,7 @@ def _write_atomically(path: Path, text: str) -> None:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes it 0600; the cache is plain data
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -23,6 +23,8 @@ from diffdrive_gym.layout import N_INPUTS, N_PARAMETERS, N_STATES, STATE_NAMES
 
 STABILITY_MARGIN = 2.0
 """The eigenvalues times this margin must lie inside RK4's stability region."""
+MAX_SUBSTEP_SEARCH = 10_000
+"""Substep counts tried above the first estimate before giving up (never reached in practice)."""
 
 
 @kernel()
@@ -61,19 +63,21 @@ def rk4_advance(states, volts, params, h, n_steps):
                      scratch[2], scratch[3], scratch[4])
 
 
-@kernel("void(float64[:, ::1], float64[:, ::1], float64[::1], float64)")
-def rk4_trajectory(states, volts, params, h):
-    """Fill states[1:] from states[0] with one robot, volts[k] held over step k.
+@kernel("void(float64[:, ::1], float64[:, ::1], float64[::1], float64, int64)")
+def rk4_trajectory(states, volts, params, h, n_sub):
+    """Fill states[1:] from states[0] with one robot: sample k + 1 is n_sub RK4 steps of
+    h seconds after sample k, volts[k] held over them.
 
     Shapes: states (n + 1, 9), volts (n, 2), params (11,).
     """
-    scratch = np.empty((5, states.shape[1]))
+    scratch = np.empty((5, N_STATES))  # noqa: F821
     c = np.empty(N_CONSTANTS)  # noqa: F821
     constants(params, c)  # noqa: F821
     for k in range(volts.shape[0]):
         states[k + 1] = states[k]
-        rk4_step(states[k + 1], volts[k], c, h, scratch[0], scratch[1],
-                 scratch[2], scratch[3], scratch[4])
+        for _ in range(n_sub):
+            rk4_step(states[k + 1], volts[k], c, h, scratch[0], scratch[1],
+                     scratch[2], scratch[3], scratch[4])
 
 
 @kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
@@ -178,10 +182,22 @@ def _stable_substeps(rows_bytes: bytes, shape: tuple[int, int], control_dt: floa
     largest = float(np.max(np.abs(eigenvalues)))
     if not math.isfinite(largest):
         raise ValueError("params give a non-finite Jacobian; check RobotParams")
+    # Decaying modes must not be amplified; a growing mode (e.g. the centre of mass behind
+    # the axle, d < 0, makes straight driving unstable) only needs its growth resolved.
+    decaying = eigenvalues[eigenvalues.real <= 0.0]
+    growing = eigenvalues[eigenvalues.real > 0.0]
     n = max(1, math.ceil(control_dt * largest * margin / 2.83))
-    while np.max(rk4_stability(margin * eigenvalues * control_dt / n)) > 1.0 + 1e-12:
+    for _ in range(MAX_SUBSTEP_SEARCH):
+        z_decaying = margin * decaying * control_dt / n
+        z_growing = margin * growing * control_dt / n
+        if (np.all(rk4_stability(z_decaying) <= 1.0 + 1e-12)
+                and np.all(np.abs(z_growing) <= 1.0)):
+            return n
         n += 1
-    return n
+    raise ValueError(
+        f"no RK4 step up to {control_dt / n:.3g} s is stable for these params "
+        f"(fastest pole {largest:.3g} 1/s); check RobotParams"
+    )
 
 
 def check_batch(states: np.ndarray, volts: np.ndarray, params: np.ndarray) -> None:

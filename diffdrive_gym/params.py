@@ -67,7 +67,7 @@ class RobotParams:
         if isinstance(params, cls):
             return params
         if isinstance(params, Mapping):
-            unknown = sorted(set(params) - set(PARAMETER_NAMES))
+            unknown = sorted(map(str, set(params) - set(PARAMETER_NAMES)))
             if unknown:
                 raise ValueError(
                     f"params has unknown field(s) {unknown}; allowed: {list(PARAMETER_NAMES)}"
@@ -80,6 +80,11 @@ class RobotParams:
 
     def replace(self, **changes: float) -> RobotParams:
         """A copy with some fields changed (validated again)."""
+        unknown = sorted(set(changes) - set(PARAMETER_NAMES))
+        if unknown:
+            raise ValueError(
+                f"RobotParams has no field(s) {unknown}; fields: {list(PARAMETER_NAMES)}"
+            )
         return dataclasses.replace(self, **changes)
 
     def to_array(self) -> np.ndarray:

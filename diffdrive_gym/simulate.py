@@ -43,24 +43,28 @@ class Trajectory:
         return self.states[:, self.state_names.index(name)]
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+
+
+def _voltage_pair(value: object, where: str) -> np.ndarray:
+    """``value`` as finite (V1, V2) float64, or a ValueError saying what ``where`` gave."""
+    try:
+        pair = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} must be 2 finite numbers (V1, V2) in volts, got {value!r}") \
+            from None
+    if pair.shape != (N_INPUTS,) or not np.all(np.isfinite(pair)):
+        raise ValueError(f"{where} must be 2 finite numbers (V1, V2) in volts, got {value!r}")
+    return pair
+
+
 def _volts_table(voltages: Voltages, t: np.ndarray) -> np.ndarray:
     """The voltages held over each step, (len(t) - 1, 2); callables sampled at step starts."""
     if callable(voltages):
-        table = np.array([np.asarray(voltages(float(tk)), dtype=np.float64) for tk in t[:-1]])
-        if table.shape != (len(t) - 1, N_INPUTS):
-            raise ValueError(
-                f"voltages(t) must return 2 numbers (V1, V2), got shape {table.shape[1:]}"
-            )
-    else:
-        pair = np.asarray(voltages, dtype=np.float64)
-        if pair.shape != (N_INPUTS,):
-            raise ValueError(
-                f"voltages must be a pair (V1, V2) or a callable t -> pair, got shape {pair.shape}"
-            )
-        table = np.tile(pair, (len(t) - 1, 1))
-    if not np.all(np.isfinite(table)):
-        raise ValueError("voltages must be finite")
-    return table
+        return np.array([_voltage_pair(voltages(float(tk)), f"voltages({float(tk):g})")
+                         for tk in t[:-1]])
+    return np.tile(_voltage_pair(voltages, "voltages"), (len(t) - 1, 1))
 
 
 def simulate(
@@ -76,51 +80,57 @@ def simulate(
 
     Args:
         voltages: constant (V1, V2) in volts, or a callable t -> (V1, V2) sampled at the
-            start of each step and held over it (zero-order hold).
+            start of each sample interval and held over it (zero-order hold).
         t_final: s, > 0.
         params: a RobotParams, a dict of its fields, or None for the post's robot.
         hub_force: "wheel" (tau/r, default) or "seed" (r*tau, as in the post).
-        dt: s, integration step and sample interval. Default: the longest step that
-            divides t_final and keeps RK4 stable with margin 2 for these parameters
-            (``core.stable_substeps``), at most 10 ms. Given a dt, it is shortened to
-            divide t_final.
+        dt: s, sample interval. Default: the longest step that divides t_final and keeps
+            RK4 stable with margin 2 for these parameters (``core.stable_substeps``), at
+            most 10 ms, one RK4 step per sample. A given dt is shortened to divide
+            t_final, and each interval is split into as many RK4 substeps as stability
+            needs, so no dt can make the integration blow up.
         x0: the initial state, 9 numbers in ``layout.STATE_NAMES`` order.
 
     Returns:
-        A :class:`Trajectory` sampled every step.
+        A :class:`Trajectory` sampled every dt.
     """
     params = RobotParams.coerce(params)
     check_hub_force(hub_force)
-    if not (isinstance(t_final, (int, float, np.floating, np.integer))
-            and math.isfinite(t_final) and t_final > 0):
+    if not (_is_number(t_final) and math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"t_final must be a finite number > 0 s, got {t_final!r}")
+    t_final = float(t_final)
+    first_volts = _voltage_pair(voltages(0.0) if callable(voltages) else voltages,
+                                "voltages(0)" if callable(voltages) else "voltages")
+    if dt is not None and not (_is_number(dt) and math.isfinite(dt) and 0 < dt <= t_final):
+        raise ValueError(f"dt must be a number in (0, t_final={t_final}] s, got {dt!r}")
+    start = _initial_state(x0)
+    v_max = max(1.0, float(np.max(np.abs(first_volts))))
+    rows = params.to_array()[None]
     if dt is None:
-        v_max = max(1.0, _max_abs_voltage(voltages))
-        stable_steps = core.stable_substeps(params.to_array()[None], t_final, v_max, hub_force)
-        n_steps = max(stable_steps, math.ceil(t_final / MAX_DEFAULT_DT - 1e-9))
-    elif not (isinstance(dt, (int, float, np.floating, np.integer)) and math.isfinite(dt)
-              and 0 < dt <= t_final):
-        raise ValueError(f"dt must be in (0, t_final={t_final}] s, got {dt!r}")
+        n_steps = max(core.stable_substeps(rows, t_final, v_max, hub_force),
+                      math.ceil(t_final / MAX_DEFAULT_DT - 1e-9))
+        n_sub = 1
     else:
         n_steps = math.ceil(t_final / dt - 1e-9)
-    t = np.linspace(0.0, float(t_final), n_steps + 1)
+        n_sub = core.stable_substeps(rows, t_final / n_steps, v_max, hub_force)
+    t = np.linspace(0.0, t_final, n_steps + 1)
     volts = _volts_table(voltages, t)
     states = np.empty((n_steps + 1, N_STATES))
-    if x0 is None:
-        states[0] = 0.0
-    else:
-        start = np.asarray(x0, dtype=np.float64)
-        if start.shape != (N_STATES,) or not np.all(np.isfinite(start)):
-            raise ValueError(f"x0 must be {N_STATES} finite numbers {STATE_NAMES}, got {x0!r}")
-        states[0] = start
-    core.kernels(hub_force).rk4_trajectory(states, volts, params.to_array(), t[1] - t[0])
+    states[0] = start
+    h = (t[1] - t[0]) / n_sub
+    core.kernels(hub_force).rk4_trajectory(states, volts, params.to_array(), h, n_sub)
     return Trajectory(t=t, states=states, volts=volts, params=params, hub_force=hub_force)
 
 
-def _max_abs_voltage(voltages: Voltages) -> float:
-    """Largest |V| of a constant pair; for a callable, its value at t = 0 (a probe)."""
-    sample = voltages(0.0) if callable(voltages) else voltages
+def _initial_state(x0: Sequence[float] | np.ndarray | None) -> np.ndarray:
+    """x0 as 9 finite float64 numbers (default: at rest at the origin)."""
+    if x0 is None:
+        return np.zeros(N_STATES)
+    message = f"x0 must be {N_STATES} finite numbers {STATE_NAMES}, got {x0!r}"
     try:
-        return float(np.max(np.abs(np.asarray(sample, dtype=np.float64))))
+        start = np.asarray(x0, dtype=np.float64)
     except (TypeError, ValueError):
-        return 0.0  # the table check reports the bad input
+        raise ValueError(message) from None
+    if start.shape != (N_STATES,) or not np.all(np.isfinite(start)):
+        raise ValueError(message)
+    return start

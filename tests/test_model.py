@@ -43,9 +43,9 @@ def random_batch(seed: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def kernel_rhs(hub_force: str, states, volts, params) -> np.ndarray:
-    """core.kernels(hub_force).rhs_batch as a function, (n, 9)."""
+    """core.batch_kernels(hub_force).rhs_batch as a function, (n, 9)."""
     out = np.empty_like(states)
-    core.kernels(hub_force).rhs_batch(states, volts, params, out)
+    core.batch_kernels(hub_force).rhs_batch(states, volts, params, out)
     return out
 
 

@@ -2,14 +2,16 @@
 
 ``simulate()`` (fixed-step RK4 in the compiled core) is compared with scipy's
 ``solve_ivp`` (DOP853, rtol 1e-10) integrating the same equations through the plain-numpy
-evaluator ``codegen.numpy_rhs``. simulate's default step (1 ms for the post's robot) is
-used as it is: its end positions agree with DOP853 to a few nm (measured <= 3e-9 m), far
-inside the 1e-6 m required.
+evaluator ``codegen.numpy_rhs``. simulate's default step is used as it is (the longest
+RK4-stable one, 2.79 ms under "seed" and 2.99 ms under "wheel" for the post's robot):
+its end positions agree with DOP853 to <= 4.9e-7 m (worst: "wheel", d = 0.1, the 30 s
+circle), inside the 1e-6 m required; with dt = 1 ms the worst is 2.7e-9 m.
 """
 
 from __future__ import annotations
 
 import functools
+import signal
 
 import numpy as np
 import pytest
@@ -30,45 +32,55 @@ Y = STATE_NAMES.index("y")
 THETA = STATE_NAMES.index("theta")
 
 
-def stacked_rhs(cases, voltages, params_rows):
-    """f(t, z) for several robots stacked in one vector z (n_cases * 9,).
+def stacked_rhs(cases, volts_rows: np.ndarray, params_rows: np.ndarray):
+    """f(t, z) for several robots (law, volts, params) stacked in one vector z (n * 9,).
 
-    Rows of the same law are evaluated by one ``codegen.numpy_rhs`` call.
+    cases: the hub-force law of each robot; volts_rows (n, 2), params_rows (n, 11). Rows
+    of the same law go through one ``codegen.numpy_rhs`` call (its cost, ~90 us, hardly
+    depends on the batch size, so stacking divides the reference's run time).
     """
-    laws = sorted({law for law, _ in cases})
+    laws = sorted(set(cases))
     functions = {law: codegen.numpy_rhs(law) for law in laws}
-    rows = {law: np.array([k for k, (c, _) in enumerate(cases) if c == law]) for law in laws}
-    volts = np.tile(np.asarray(voltages, dtype=np.float64), (len(cases), 1))
+    rows = {law: np.flatnonzero(np.array(cases) == law) for law in laws}
 
     def rhs(_t: float, z: np.ndarray) -> np.ndarray:
         states = z.reshape(len(cases), 9)
         out = np.empty_like(states)
-        for law in laws:
-            k = rows[law]
-            out[k] = functions[law](states[k], volts[k], params_rows[k])
+        for law, k in rows.items():
+            out[k] = functions[law](states[k], volts_rows[k], params_rows[k])
         return out.reshape(-1)
 
     return rhs
 
 
-@functools.cache
-def reference_end_states(experiment: str) -> dict[tuple[str, float], np.ndarray]:
-    """End state (9,) of every (law, d) case of one experiment by DOP853, rtol 1e-10.
-
-    The four cases are integrated as one stacked system (a quarter of the numpy call
-    overhead). The shared step is the smallest any case needs; the RMS error norm over
-    36 components can let one case's error reach at most sqrt(4) = 2 times its own
-    tolerance, still ~1e-9 m here.
-    """
-    voltages, t_final, overrides = EXPERIMENTS[experiment]
-    params_rows = np.array([RobotParams(d=d, **overrides).to_array() for _, d in CASES])
-    solution = solve_ivp(
-        stacked_rhs(CASES, voltages, params_rows), (0.0, t_final), np.zeros(9 * len(CASES)),
-        method="DOP853", rtol=1e-10, atol=1e-12,
-    )
+def dop853(cases, volts_rows, params_rows, start: np.ndarray, t_span) -> np.ndarray:
+    """Stacked states (n, 9) at t_span[1] by DOP853, rtol 1e-10, atol 1e-12."""
+    solution = solve_ivp(stacked_rhs(cases, volts_rows, params_rows), t_span,
+                         start.reshape(-1), method="DOP853", rtol=1e-10, atol=1e-12)
     assert solution.success, solution.message
-    ends = solution.y[:, -1].reshape(len(CASES), 9)
-    return {case: ends[k] for k, case in enumerate(CASES)}
+    return solution.y[:, -1].reshape(len(cases), 9)
+
+
+@functools.cache
+def reference_end_states() -> dict[tuple[str, str, float], np.ndarray]:
+    """End state (9,) of every (experiment, law, d) by DOP853 on ``codegen.numpy_rhs``.
+
+    All 12 robots are integrated as one stacked system over [0, 10] s, then the four
+    30 s ones continue alone from 10 s (a restart, no interpolation). The shared step is
+    the smallest any robot needs; the RMS error norm over the stack can let one robot's
+    error reach sqrt(12) times its own tolerance, still ~1e-9 m, far below 1e-6 m.
+    """
+    keys = [(name, law, d) for name in EXPERIMENTS for law, d in CASES]
+    laws = [law for _, law, _ in keys]
+    volts = np.array([EXPERIMENTS[name][0] for name, _, _ in keys], dtype=np.float64)
+    params = np.array([RobotParams(d=d, **EXPERIMENTS[name][2]).to_array()
+                       for name, _, d in keys])
+    states = dop853(laws, volts, params, np.zeros((len(keys), 9)), (0.0, 10.0))
+    longer = np.flatnonzero([EXPERIMENTS[name][1] > 10.0 for name, _, _ in keys])
+    assert all(EXPERIMENTS[keys[k][0]][1] == 30.0 for k in longer)
+    states[longer] = dop853([laws[k] for k in longer], volts[longer], params[longer],
+                            states[longer], (10.0, 30.0))
+    return {key: states[k] for k, key in enumerate(keys)}
 
 
 @pytest.mark.parametrize("hub_force, d", CASES)
@@ -78,7 +90,7 @@ def test_simulate_matches_solve_ivp(experiment: str, hub_force: str, d: float) -
     voltages, t_final, overrides = EXPERIMENTS[experiment]
     trajectory = simulate(voltages, t_final, params=RobotParams(d=d, **overrides),
                           hub_force=hub_force)
-    reference = reference_end_states(experiment)[(hub_force, d)]
+    reference = reference_end_states()[(experiment, hub_force, d)]
     assert trajectory.t[-1] == t_final
     distance = np.hypot(*(trajectory.states[-1, :2] - reference[:2]))
     assert distance <= END_TOLERANCE, f"end position off by {distance:.3g} m"
@@ -97,7 +109,7 @@ def test_post_headline_drift() -> None:
 
 
 @pytest.mark.parametrize("hub_force", HUB_FORCE_LAWS)
-@pytest.mark.parametrize("d", [0.0, 0.1, -0.2])
+@pytest.mark.parametrize("d", [0.0, 0.1])
 @pytest.mark.parametrize("volts", [20.0, 24.0])
 def test_equal_motors_drive_straight(hub_force: str, d: float, volts: float) -> None:
     """Equal motors and equal voltages: y and theta stay zero (|y| < 1e-9 m) all along."""
@@ -172,3 +184,22 @@ def test_stable_substeps_keep_rk4_stable(hub_force: str, params: RobotParams) ->
         probe_eigenvalues = core.fastest_eigenvalues(p[None], v_max, hub_force)
         fewer = control_dt / (n - 1)
         assert np.max(core.rk4_stability(margin * probe_eigenvalues * fewer)) > 1.0
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="needs SIGALRM to stop a hang")
+def test_stable_substeps_terminates_with_an_unstable_mode() -> None:
+    """simulate()'s default step must exist for a robot with an unstable (physical) mode."""
+    params = RobotParams(d=-0.2).to_array()[None]
+    assert np.max(core.fastest_eigenvalues(params, 20.0, "seed").real) > 1.0
+
+    def give_up(_signum, _frame):
+        raise TimeoutError("core.stable_substeps did not return within 5 s")
+
+    previous = signal.signal(signal.SIGALRM, give_up)
+    signal.alarm(5)
+    try:
+        n = core.stable_substeps(params, 1.0, 20.0, "seed")
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert 1 <= n < 10_000

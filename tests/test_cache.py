@@ -1,0 +1,156 @@
+"""The on-disk kernel cache: concurrent first builds, warm starts, corruption recovery.
+
+Every check runs ``simulate()`` in a fresh ``python -c`` process whose cache directory
+(``DIFFDRIVE_GYM_CACHE_DIR``) is a temporary one, so the user's cache is never touched.
+A cold build (sympy derivation + numba compilation) takes ~8-10 s here, so one
+directory is shared by the whole module, in order: two processes race to build it, a
+warm process reuses it, then a truncated generated file and a corrupted numba cache
+are each repaired by the next process (three cold phases in all).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diffdrive_gym import RobotParams, codegen, simulate
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+TIMEOUT = 300  # s per process; a cold build takes ~10 s
+RUN = """
+import json, sys
+from diffdrive_gym import RobotParams, simulate
+trajectory = simulate((24.0, 20.0), 1.0, params=RobotParams(K2=0.99, d=0.1))
+print(json.dumps({"end": trajectory.states[-1].tolist(), "sympy": "sympy" in sys.modules}))
+"""
+
+
+@dataclasses.dataclass(frozen=True)
+class CacheDir:
+    """A temporary kernel cache and the environment that points processes at it."""
+
+    path: Path
+    env: dict[str, str]
+
+    def start(self) -> subprocess.Popen:
+        """Start ``RUN`` in a fresh interpreter (stdout/stderr piped)."""
+        return subprocess.Popen([sys.executable, "-c", RUN], cwd=REPO_ROOT, env=self.env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def run(self) -> dict:
+        """Run ``RUN`` to completion; its JSON report (end state, sympy imported?)."""
+        return finish(self.start())
+
+    def kernel_files(self) -> list[Path]:
+        return sorted(self.path.glob("kernels_wheel_*.py"))
+
+    def numba_files(self) -> list[Path]:
+        return sorted((self.path / "__pycache__").glob("kernels_wheel_*.nb[ic]"))
+
+
+def finish(process: subprocess.Popen) -> dict:
+    """Wait for a ``CacheDir.start`` process; it must succeed and print its report."""
+    stdout, stderr = process.communicate(timeout=TIMEOUT)
+    assert process.returncode == 0, f"process failed:\n{stderr[-3000:]}"
+    return json.loads(stdout.strip().splitlines()[-1])
+
+
+def is_intact(path: Path) -> bool:
+    """The generated file's first line carries the sha256 of the rest (codegen's format)."""
+    first, _, body = path.read_text().partition("\n")
+    prefix = "# diffdrive-gym generated kernels, sha256="
+    return first.startswith(prefix) and first[len(prefix):] == hashlib.sha256(
+        body.encode()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def expected_end() -> np.ndarray:
+    """The run's end state in this process (the default cache), (9,)."""
+    trajectory = simulate((24.0, 20.0), 1.0, params=RobotParams(K2=0.99, d=0.1))
+    return trajectory.states[-1]
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> CacheDir:
+    """An empty cache directory and an environment whose processes use it."""
+    path = tmp_path_factory.mktemp("kernel_cache")
+    env = dict(os.environ)
+    env[codegen.CACHE_ENV_VAR] = str(path)
+    env.pop("NUMBA_CACHE_DIR", None)  # numba's files go beside the generated module
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+    return CacheDir(path=path, env=env)
+
+
+@pytest.fixture(scope="module")
+def first_build(cache: CacheDir) -> list[dict]:
+    """Two processes started together on the empty cache: their reports."""
+    assert cache.kernel_files() == []
+    processes = [cache.start(), cache.start()]
+    return [finish(process) for process in processes]
+
+
+def test_two_processes_building_at_once_both_succeed(first_build, cache, expected_end) -> None:
+    first, second = first_build
+    assert first["sympy"] and second["sympy"], "an empty cache must be built"
+    assert first["end"] == second["end"], "both builds give bit-identical results"
+    np.testing.assert_allclose(first["end"], expected_end, rtol=1e-13, atol=1e-13)
+    files = cache.kernel_files()
+    assert len(files) == 1 and is_intact(files[0])
+    assert list(cache.path.glob("*.tmp")) == [], "no temporary file left behind"
+    assert cache.numba_files(), "numba cached its machine code beside the module"
+
+
+def test_warm_process_does_not_import_sympy(first_build, cache, expected_end) -> None:
+    report = cache.run()
+    assert report["sympy"] is False
+    np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
+
+
+def test_truncated_generated_file_is_rebuilt(first_build, cache, expected_end) -> None:
+    """A half-written generated module fails its checksum and is regenerated."""
+    (path,) = cache.kernel_files()
+    text = path.read_bytes()
+    path.write_bytes(text[: len(text) // 2])
+    report = cache.run()
+    assert report["sympy"] is True, "the damaged file was detected and regenerated"
+    np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
+    assert is_intact(path)
+    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+
+
+def test_tampered_generated_file_fails_the_checksum(first_build, cache, tmp_path) -> None:
+    """A same-length change (bit rot that would silently change the physics) is caught."""
+    (path,) = cache.kernel_files()
+    text = path.read_text()
+    position = text.index("def rhs(")
+    tampered = text[:position] + text[position:].replace("*", "/", 1)
+    assert len(tampered) == len(text) and tampered != text
+    copy = tmp_path / path.name
+    copy.write_text(tampered)
+    assert not is_intact(copy)
+    assert not codegen._is_intact(copy)  # the package's own check agrees
+    assert codegen._is_intact(path)
+
+
+def test_corrupted_numba_cache_is_rebuilt(first_build, cache, expected_end) -> None:
+    """Garbage numba index files and truncated machine-code files: rebuilt, no crash."""
+    files = cache.numba_files()
+    assert {f.suffix for f in files} == {".nbi", ".nbc"}
+    for file in files:
+        if file.suffix == ".nbi":
+            file.write_bytes(b"not a numba index\x00" * 8)
+        else:
+            file.write_bytes(file.read_bytes()[: file.stat().st_size // 2])
+    report = cache.run()
+    np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
+    repaired = cache.numba_files()
+    assert repaired and all(f.read_bytes()[:17] != b"not a numba index" for f in repaired)
+    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
