@@ -78,7 +78,6 @@ class RobotBatch:
         self.states = np.zeros((n, N_STATES))
         self.params = np.tile(params.to_array(), (n, 1))
         self.memory = np.zeros((n, 3))
-        self.actions = np.zeros((n, 2))
         self.obs = np.zeros((n, len(OBSERVATION_NAMES)), dtype=np.float32)
         self.reward = np.zeros(n)
         self.status = np.zeros(n, dtype=np.int64)
@@ -161,14 +160,13 @@ class RobotBatch:
                                    self.obs, self.errors, rows)
 
     def step(self, actions: np.ndarray) -> None:
-        """Advance every robot one control period with ``actions`` (n, 2), clipped to [-1, 1]."""
-        if actions.shape != self.actions.shape:
-            raise ValueError(f"actions must have shape {self.actions.shape}, got {actions.shape}")
-        self.actions[:] = actions
+        """Advance every robot one control period with ``actions``, float64 C-contiguous
+        (n, 2), clipped to [-1, 1]; a non-finite action raises ValueError, nothing moves."""
+        if actions.shape != (self.n, 2):
+            raise ValueError(f"actions must have shape {(self.n, 2)}, got {actions.shape}")
         code = self._kernels.step_batch(
-            self.states, self.actions, self.params, self.task_array, self.n_substeps,
-            self.memory, self.obs, self.reward, self.status, self.errors,
+            self.states, actions, self.params, self.task_array, self.n_substeps,
+            self.memory, self.obs, self.reward, self.status, self.errors, self.elapsed,
         )
         if code != 0:
             raise ValueError(f"action must be finite (values in [-1, 1]), got {actions.tolist()}")
-        self.elapsed += 1

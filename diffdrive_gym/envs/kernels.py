@@ -8,7 +8,7 @@ Per-robot arrays: states (n, 9) float64, actions (n, 2) float64, params (n, 11) 
 memory (n, 3) float64 = (cross-track integral, previous action 1, previous action 2),
 obs (n, 12) float32, reward (n,) float64, status (n,) int64 (0 running, 1 off the line,
 2 heading error too large, 3 non-finite state), errors (n, 3) float64 = (cross-track
-error m, heading error rad, forward speed m/s).
+error m, heading error rad, forward speed m/s), elapsed (n,) int64 steps since reset.
 """
 
 from __future__ import annotations
@@ -94,8 +94,10 @@ def observe_rows(states, params, memory, task, obs, errors, rows):
 
 
 @kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64, "
-        "float64[:, ::1], float32[:, ::1], float64[::1], int64[::1], float64[:, ::1])")
-def step_batch(states, actions, params, task, n_sub, memory, obs, reward, status, errors):
+        "float64[:, ::1], float32[:, ::1], float64[::1], int64[::1], float64[:, ::1], "
+        "int64[::1])")
+def step_batch(states, actions, params, task, n_sub, memory, obs, reward, status, errors,
+               elapsed):
     """One control step of every robot. Returns -1 (and changes nothing) if an action is
     not finite, else 0. Actions are clipped to [-1, 1] and scaled by v_max."""
     n = states.shape[0]
@@ -133,6 +135,7 @@ def step_batch(states, actions, params, task, n_sub, memory, obs, reward, status
         observe(s, params[j], memory[j], task, errors[j], obs[j])
         reward[j] = reward_of(errors[j], a1, a2, task) if finite else 0.0
         status[j] = status_of(errors[j], task) if finite else 3
+        elapsed[j] += 1
     return 0
 
 

@@ -33,9 +33,9 @@ def action_space() -> spaces.Box:
 
 
 def as_action_array(action: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """``action`` as float64 of ``shape``, or a ValueError naming the expected form."""
+    """``action`` as C-contiguous float64 of ``shape``, or a ValueError naming the form."""
     try:
-        array = np.asarray(action, dtype=np.float64)
+        array = np.ascontiguousarray(action, dtype=np.float64)
     except (TypeError, ValueError) as error:
         raise ValueError(f"action must be numbers of shape {shape} in [-1, 1], got {action!r}") \
             from error
