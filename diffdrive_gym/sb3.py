@@ -46,7 +46,7 @@ class DiffDriveVecEnv(VecEnv):
         # SB3's seed() fills every entry (random ones for seed=None); reset(seed=None)
         # keeps each env's generator running.
         seeds = None if any(s is None for s in self._seeds) else list(self._seeds)
-        options = self._options[0] if self._options and self._options[0] else None
+        options = [dict(o) for o in self._options] if any(self._options) else None
         obs, _ = self.venv.reset(seed=seeds, options=options)
         self._reset_seeds()
         self._reset_options()
@@ -63,7 +63,7 @@ class DiffDriveVecEnv(VecEnv):
         if done_rows.size:
             for j in done_rows:
                 infos[j]["terminal_observation"] = obs[j]
-                infos[j]["TimeLimit.truncated"] = bool(truncated[j])
+                infos[j]["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
             self.venv.restart(done_rows)
             obs = obs.copy()
             obs[done_rows] = self.venv.batch.obs[done_rows]

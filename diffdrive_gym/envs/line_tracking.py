@@ -105,7 +105,9 @@ class LineTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     ``motor_constant_range``, ``start_offset``, ``start_heading``, ``max_cross_track``,
     ``max_heading_error``, ``render_mode`` (None, "rgb_array" or "human").
     The RK4 substeps per control step are chosen from the model's fastest pole over the
-    parameters in use (margin 2); see ``diffdrive_gym.core.stable_substeps``.
+    parameters in use (margin 2); see ``diffdrive_gym.core.stable_substeps``. A reset
+    with motor constants outside ``motor_constant_range`` can raise that count (it never
+    falls again), so later episodes are integrated with the finer step.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
@@ -187,6 +189,11 @@ class LineTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
             self._renderer = Renderer(self.render_mode, self.metadata["render_fps"])
         return draw_robot(self._renderer, self.batch, 0)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # pygame objects; a new renderer opens on the next render()
+        return state
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -19,8 +19,10 @@ from diffdrive_gym.envs.line_tracking import (
     draw_robot,
     observation_space,
 )
-from diffdrive_gym.envs.task import LineTask
+from diffdrive_gym.envs.task import TERMINATION_REASONS, LineTask
 from diffdrive_gym.params import RobotParams
+
+_REASONS = np.array(TERMINATION_REASONS)
 
 
 class LineTrackingVectorEnv(VectorEnv):
@@ -28,9 +30,11 @@ class LineTrackingVectorEnv(VectorEnv):
 
     Same MDP, arguments and info keys as the single env (info values are arrays with a
     leading ``num_envs`` axis), plus ``max_episode_steps`` (400): the vector env truncates
-    by itself. Autoreset follows Gymnasium 1.x's NEXT_STEP mode: the step after an
-    episode ends returns the new episode's first observation with reward 0 and
-    terminated = truncated = False, ignoring that env's action.
+    by itself (``truncated`` is set at the limit even when the episode also terminated
+    on that step, as ``TimeLimit`` does). Autoreset follows Gymnasium 1.x's NEXT_STEP
+    mode: the step after an episode ends returns the new episode's first observation
+    with reward 0 and terminated = truncated = False, ignoring that env's action.
+    ``reset(options=...)`` takes one dict for every env or a list of ``num_envs`` dicts.
 
     Seeding: ``reset(seed=s)`` gives env i the generator of ``LineTrackingEnv.reset(seed=s
     + i)`` (a list of seeds is also accepted), so env i reproduces a single env seeded
@@ -94,9 +98,19 @@ class LineTrackingVectorEnv(VectorEnv):
         self._renderer = None
 
     def reset(
-        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+        self, *, seed: int | list[int] | None = None,
+        options: dict[str, Any] | list[dict[str, Any]] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        checked = check_reset_options(options)
+        """Reset every env. ``options``: one dict for all envs, or a list of num_envs."""
+        if isinstance(options, (list, tuple)):
+            if len(options) != self.num_envs:
+                raise ValueError(
+                    f"options must be a dict or a list of {self.num_envs} dicts, "
+                    f"got a list of {len(options)}"
+                )
+            checked = [check_reset_options(o) for o in options]
+        else:
+            checked = [check_reset_options(options)] * self.num_envs
         if seed is not None:
             seeds = list(seed) if isinstance(seed, (list, tuple)) else \
                 [int(seed) + i for i in range(self.num_envs)]
@@ -105,7 +119,7 @@ class LineTrackingVectorEnv(VectorEnv):
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
             self._np_random, self._np_random_seed = self._rngs[0], seeds[0]
         for j in range(self.num_envs):
-            self.batch.reset_row(j, self._rngs[j], checked)
+            self.batch.reset_row(j, self._rngs[j], checked[j])
         self.batch.observe(self._all_rows)
         self._needs_reset[:] = False
         if self._renderer is not None:
@@ -118,7 +132,7 @@ class LineTrackingVectorEnv(VectorEnv):
         batch = self.batch
         batch.step(as_action_array(actions, (self.num_envs, 2)))
         terminated = batch.status != 0
-        truncated = (batch.elapsed >= self.max_episode_steps) & ~terminated
+        truncated = batch.elapsed >= self.max_episode_steps  # as TimeLimit: both may be set
         reward = batch.reward.copy()
         restarting = np.flatnonzero(self._needs_reset)
         if restarting.size:
@@ -163,6 +177,7 @@ class LineTrackingVectorEnv(VectorEnv):
             "heading_error": batch.errors[:, 1].copy(),
             "speed": batch.errors[:, 2].copy(),
             "motor_constants": batch.params[:, 9:11].copy(),
+            "termination_reason": _REASONS[batch.status],
         }
 
     def render(self) -> np.ndarray | None:
@@ -174,6 +189,11 @@ class LineTrackingVectorEnv(VectorEnv):
 
             self._renderer = Renderer(self.render_mode, self.metadata["render_fps"])
         return draw_robot(self._renderer, self.batch, 0)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # pygame objects; a new renderer opens on the next render()
+        return state
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._renderer is not None:
