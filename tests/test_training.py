@@ -1,0 +1,157 @@
+"""The PPO pipeline: train_ppo.py, evaluate.py and the shipped policy.
+
+The training and evaluation scripts run as a user runs them (subprocesses, tiny
+budgets); the shipped policy is checked to load from an installed copy of the package
+and to meet the task's targets on the post's case.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import diffdrive_gym
+from agents import make_agent
+from agents.ppo import PPOAgent, shipped_policy_files
+
+REPO = Path(__file__).resolve().parents[1]
+POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
+
+
+def run_script(*args: str, cwd: Path = REPO, timeout: float = 300) -> str:
+    done = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """train_ppo.py with a 4096-step budget (two PPO updates of 8 envs x 256 steps)."""
+    out = tmp_path_factory.mktemp("ppo")
+    run_script("scripts/train_ppo.py", "--timesteps", "4096", "--n-envs", "8", "--seed", "3",
+               "--out", str(out), "--eval-every", "2048", "--eval-episodes", "2",
+               "--checkpoint-every", "2048", "--no-progress-bar")
+    return out
+
+
+def test_training_writes_a_loadable_model_and_statistics(tiny_run: Path) -> None:
+    for name in ("model.zip", "vecnormalize.pkl", "train_summary.json", "evaluations.npz",
+                 "best/best_model.zip"):
+        assert (tiny_run / name).is_file(), name
+    assert list((tiny_run / "checkpoints").glob("ppo_*_steps.zip"))
+    assert list((tiny_run / "tb").iterdir()), "no TensorBoard log"
+    assert not list(tiny_run.rglob("*.tmp")), "a temporary file was left behind"
+    summary = json.loads((tiny_run / "train_summary.json").read_text())
+    assert summary["timesteps"] >= 4096 and summary["n_envs"] == 8 and summary["seed"] == 3
+    assert summary["steps_per_s"] > 0
+    agent = PPOAgent(tiny_run / "model.zip")  # statistics found beside the model
+    env = gym.make(diffdrive_gym.ENV_ID)
+    obs, _ = env.reset(seed=0)
+    action = agent.act(obs)
+    assert action.shape == (2,) and action.dtype == np.float32
+    assert np.all(np.abs(action) <= 1.0)
+
+
+def test_evaluate_runs_on_the_trained_model(tiny_run: Path, tmp_path: Path) -> None:
+    stdout = run_script("scripts/evaluate.py", "--ppo-model", str(tiny_run / "model.zip"),
+                        "--episodes", "1", "--out", str(tmp_path))
+    for name in ("open_loop", "pid", "lqr", "ppo"):
+        assert f"| {name} |" in stdout
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert set(results) == {"open_loop", "pid", "lqr", "ppo"}
+    assert all(r["episodes"] == 2 for r in results.values())  # the post's case + 1
+    assert results["open_loop"]["terminations"] >= 1  # it drifts off, as in the post
+    for name in ("paths_post_case.png", "cross_track_error.png", "summary.png", "results.md"):
+        assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_evaluate_rejects_bad_arguments(tmp_path: Path) -> None:
+    done = subprocess.run([sys.executable, "scripts/evaluate.py", "--episodes", "0",
+                           "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True)
+    assert done.returncode != 0 and "--episodes" in done.stderr
+
+
+def test_hyperparameters_are_the_rl_zoo_format() -> None:
+    sys.path.insert(0, str(REPO / "scripts"))
+    from train_ppo import load_hyperparams
+
+    hyperparams = load_hyperparams(REPO / "hyperparams" / "ppo.yml")
+    assert hyperparams["policy"] == "MlpPolicy"
+    assert {"n_envs", "n_timesteps", "policy_kwargs", "normalize"} <= set(hyperparams)
+    assert isinstance(hyperparams["policy_kwargs"], dict)
+    with pytest.raises(ValueError, match="no entry"):
+        load_hyperparams(REPO / "hyperparams" / "ppo.yml", env_id="Nope-v0")
+
+
+def test_ppo_agent_matches_sb3_predict_with_vecnormalize() -> None:
+    """The agent's own normalisation + policy call equals SB3's VecNormalize + predict."""
+    from stable_baselines3 import PPO
+
+    model_path, stats_path = shipped_policy_files()
+    agent = PPOAgent()
+    model = PPO.load(model_path, device="cpu")
+    with open(stats_path, "rb") as handle:
+        normalizer = pickle.load(handle)
+    env = gym.make(diffdrive_gym.ENV_ID)
+    obs, _ = env.reset(seed=5)
+    for _ in range(50):
+        expected, _ = model.predict(normalizer.normalize_obs(obs[None]), deterministic=True)
+        action = agent.act(obs)
+        np.testing.assert_allclose(action, np.clip(expected[0], -1, 1), atol=1e-6)
+        obs, *_ = env.step(action)
+
+
+def test_shipped_policy_meets_the_targets_on_the_post_case() -> None:
+    """K2 = 0.99 from the line: steady-state RMS <= 1 cm, at v_ref, never terminating."""
+    env = gym.make(diffdrive_gym.ENV_ID)
+    agent = make_agent("ppo")
+    obs, info = env.reset(seed=0, options=POST_CASE)
+    agent.reset()
+    errors, speeds, x_start = [], [], info["pose"][0]
+    for _ in range(400):
+        obs, reward, terminated, truncated, info = env.step(agent.act(obs))
+        errors.append(info["cross_track_error"])
+        speeds.append(info["speed"])
+        assert not terminated
+    assert truncated
+    steady = np.array(errors[200:])
+    assert np.sqrt(np.mean(steady**2)) <= 0.01
+    assert abs(np.mean(speeds[200:]) - 2.0) <= 0.1
+    assert info["pose"][0] - x_start >= 0.9 * 2.0 * 20.0  # no parking
+
+
+def test_shipped_policy_loads_from_an_installed_package(tmp_path: Path) -> None:
+    """pip-install the package (no deps) into a folder and load "ppo" from there."""
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-build-isolation",
+                    "--quiet", "--target", str(target), str(REPO)], check=True,
+                   capture_output=True, timeout=300)
+    code = (
+        "import agents, numpy as np; from agents import make_agent;"
+        "agent = make_agent('ppo');"
+        "print(agents.__file__);"
+        "print(agent.act(np.zeros(12, dtype=np.float32)).tolist())"
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    location, action = done.stdout.strip().splitlines()[-2:]
+    assert Path(location).resolve().is_relative_to(target.resolve())
+    assert len(json.loads(action)) == 2
+
+
+def test_ppo_agent_rejects_missing_files(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="model_path"):
+        PPOAgent(tmp_path / "nothing.zip")
+    with pytest.raises(ValueError, match="stats_path"):
+        PPOAgent(shipped_policy_files()[0], tmp_path / "nothing.pkl")
