@@ -29,8 +29,10 @@ Usage::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.integrate import odeint
@@ -54,14 +56,35 @@ POST_VALUES_K2_099: tuple[float, ...] = (5, 0.15, 2.0, 0.15, 50.0, 0.6, 0.05, 0.
 RhsFunction = Callable[..., np.ndarray]
 
 
-def build() -> RhsFunction:
-    """Derive and lambdify the post's model, cells 2-23 (the symbolic part, ~1 s).
+@dataclasses.dataclass(frozen=True)
+class PostLagranges:
+    """What the post's cells 3-18 build: its LagrangesMethod and the symbols around it.
 
-    Returns:
-        ``rhs_func(*states15, V_1, V_2, *values10)`` -> (15, 1) array of the derivatives,
-        states in ``POST_STATE_NAMES`` order, values in ``POST_PARAMETER_NAMES`` order.
+    Attributes:
+        lm: the LagrangesMethod, equations formed (nonholonomic coneqs, hub forces).
+        q, dq: (5, 1) coordinates (x, y, theta, phi1, phi2) and their rates.
+        frame: the inertial frame N.
+        bodies: (Wheel1, Wheel2, Body) rigid bodies.
+        symbols: the constants by the post's names: r, m_w, t_w, w, d, m_b, Ixx, Iyy, Izz.
+        torques: (tau_1, tau_2), the wheel torque symbols of the force list.
+        constraint_matrix: (3, 5) the post's c, with coneqs = c dq.
     """
-    from sympy import Dummy, Matrix, lambdify, solve, symbols
+
+    lm: Any
+    q: Any
+    dq: Any
+    frame: Any
+    bodies: tuple
+    symbols: dict[str, Any]
+    torques: tuple
+    constraint_matrix: Any
+
+
+def lagranges_method(hub_force: str = "seed") -> PostLagranges:
+    """The post's cells 3-18, d symbolic: frames, bodies, rolling constraints, forces,
+    Lagrange's equations. ``hub_force`` "seed" is the post's r*tau at the hubs; "wheel"
+    is the corrected tau/r (the only departure from the post, for the tests)."""
+    from sympy import Matrix, solve, symbols
     from sympy.physics.mechanics import (
         LagrangesMethod,
         Lagrangian,
@@ -72,6 +95,8 @@ def build() -> RhsFunction:
         inertia,
     )
 
+    if hub_force not in ("seed", "wheel"):
+        raise ValueError(f"hub_force must be 'seed' or 'wheel', got {hub_force!r}")
     # Cells 3-8: frames, coordinates, points.
     N = ReferenceFrame("N")
     O = Point("O")
@@ -122,15 +147,38 @@ def build() -> RhsFunction:
     c = (sol_rhs - sol_lhs).jacobian(dq[:5])
     coneqs = c * dq
 
-    # Cells 15-18: forces (the post's r*tau at the hubs), Lagrange's equations.
+    # Cells 15-18: forces at the hubs, Lagrange's equations.
     T1, T2 = symbols("tau_1, tau_2")
-    fl = [(H1, r * T1 * R.x), (H2, r * T2 * R.x)]
+    if hub_force == "seed":
+        fl = [(H1, r * T1 * R.x), (H2, r * T2 * R.x)]
+    else:
+        fl = [(H1, T1 / r * R.x), (H2, T2 / r * R.x)]
     Lag = Lagrangian(N, Wheel1, Wheel2, Body)
     lm = LagrangesMethod(Lag, q, nonhol_coneqs=coneqs, forcelist=fl, frame=N)
     lm.form_lagranges_equations()
+    constants = {"r": r, "m_w": m_w, "t_w": t_w, "w": w, "d": d, "m_b": m_b,
+                 "Ixx": Ixx, "Iyy": Iyy, "Izz": Izz}
+    return PostLagranges(lm, q, dq, N, (Wheel1, Wheel2, Body), constants, (T1, T2), c)
+
+
+def build() -> RhsFunction:
+    """Derive and lambdify the post's model, cells 2-23 (the symbolic part, ~1 s).
+
+    Returns:
+        ``rhs_func(*states15, V_1, V_2, *values10)`` -> (15, 1) array of the derivatives,
+        states in ``POST_STATE_NAMES`` order, values in ``POST_PARAMETER_NAMES`` order.
+    """
+    from sympy import Dummy, Matrix, lambdify, symbols
+    from sympy.physics.mechanics import dynamicsymbols
+
+    post = lagranges_method("seed")
+    lm, q, dq = post.lm, post.q, post.dq
+    d = post.symbols["d"]
+    Izz, t_w, m_w, r, m_b, w = (post.symbols[k] for k in ("Izz", "t_w", "m_w", "r", "m_b", "w"))
+    T1, T2 = post.torques
+    phi1, phi2 = q[3], q[4]
 
     # Cell 20: d = 0, then the symbolic solve of lm.rhs() (LUsolve of the full matrices).
-    lm.eom = lm.eom.subs({d: 0})
     rhs = lm.mass_matrix_full.subs({d: 0}).LUsolve(lm.forcing_full.subs({d: 0}))
 
     # Cells 21-22: motor model, appended; tau = K i.

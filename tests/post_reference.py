@@ -11,33 +11,30 @@ with two departures that keep it usable as a test oracle:
   included) are lambdified and the linear system is solved numerically per state for
   (q', q'', lambda) with ``numpy.linalg.solve``.
 
-It shares no code with ``diffdrive_gym.model`` (which eliminates the constraints by
-projection instead of carrying multipliers); only the parameter order
-(``layout.PARAMETER_NAMES``) is common. The motor model is the post's:
-i' = (V - K phi' - R i) / L and tau = K i.
+The derivation itself (cells 3-18) is ``scripts/post_method.lagranges_method``, the
+same literal port the benchmark's baseline runs. It shares no code with
+``diffdrive_gym.model`` (which eliminates the constraints by projection instead of
+carrying multipliers); only the parameter order (``layout.PARAMETER_NAMES``) is common.
+The motor model is the post's: i' = (V - K phi' - R i) / L and tau = K i.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import sys
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
-from sympy import Matrix, solve, symbols
-from sympy.physics.mechanics import (
-    LagrangesMethod,
-    Lagrangian,
-    Point,
-    ReferenceFrame,
-    RigidBody,
-    dynamicsymbols,
-    inertia,
-    kinetic_energy,
-)
+from sympy import symbols
+from sympy.physics.mechanics import dynamicsymbols, kinetic_energy
 
 from diffdrive_gym.layout import HUB_FORCE_LAWS, PARAMETER_NAMES
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import post_method  # noqa: E402 - the literal port of the post's cells 3-18
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,74 +65,15 @@ def derivation(hub_force: str) -> PostDerivation:
     if hub_force not in HUB_FORCE_LAWS:
         raise ValueError(f"hub_force must be one of {HUB_FORCE_LAWS}, got {hub_force!r}")
 
-    # In [3]: inertial frame and origin.
-    N = ReferenceFrame("N")
-    O = Point("O")
-    O.set_vel(N, 0)
-
-    # In [4]: generalized coordinates.
-    theta = dynamicsymbols("theta")
-    x, y = dynamicsymbols("x, y")
-    phi1, phi2 = dynamicsymbols("phi_1, phi_2")
-    q = Matrix([x, y, theta, phi1, phi2])
-    dq = q.diff()
-
-    # In [5]: constants.
-    r = symbols("r")
-    m_w = symbols("m_w")
-    t_w = symbols("t_w")
-    w = symbols("w")
-    d = symbols("d")
-    m_b = symbols("m_b")
-    Ixx, Iyy, Izz = symbols("Ixx, Iyy, Izz")
-
-    # In [6]-[7]: robot frame, wheel-base centre, hubs.
-    R = N.orientnew("R", "Axis", [theta, N.z])
-    Cw = O.locatenew("Cw", x * N.x + y * N.y)
-    Cw.set_vel(N, x.diff() * N.x + y.diff() * N.y)
-    H1 = Cw.locatenew("H1", -w * R.y)
-    H2 = Cw.locatenew("H2", w * R.y)
-    H1.v2pt_theory(Cw, N, R)
-    H2.v2pt_theory(Cw, N, R)
-
-    # In [8]-[10]: wheel frames and rigid bodies.
-    W1 = R.orientnew("W1", "Axis", [phi1, R.y])
-    W2 = R.orientnew("W2", "Axis", [phi2, R.y])
-    Iw = inertia(R, m_w * (3 * r**2 + t_w**2) / 12, m_w * r**2 / 2,
-                 m_w * (3 * r**2 + t_w**2) / 12)
-    Wheel1 = RigidBody("Wheel1", H1, W1, m_w, (Iw, H1))
-    Wheel2 = RigidBody("Wheel2", H2, W2, m_w, (Iw, H2))
-    Ib = inertia(R, Ixx, Iyy, Izz)
-    Cm = Cw.locatenew("Cm", d * R.x)
-    Cm.v2pt_theory(Cw, N, R)
-    Body = RigidBody("Body", Cm, R, m_b, (Ib, Cm))
-
-    # In [11]-[14]: contact points, constraint matrix via solve + jacobian, coneqs.
-    C1 = H1.locatenew("C1", -r * R.z)
-    C2 = H2.locatenew("C2", -r * R.z)
-    C1.v2pt_theory(H1, N, W1)
-    C2.v2pt_theory(H2, N, W2)
-    con1 = C1.vel(N).express(N).args[0][0]
-    con2 = C2.vel(N).express(N).args[0][0]
-    constraints = con1.col_join(con2)
-    sol = solve(constraints, dq[:3])
-    sol_rhs = Matrix(list(sol.values()))
-    sol_lhs = Matrix(list(sol.keys()))
-    c = (sol_rhs - sol_lhs).jacobian(dq[:5])
-    coneqs = c * dq
-
-    # In [15]: hub forces; the post's law is r*tau, the corrected one tau/r.
-    T1, T2 = symbols("tau_1, tau_2")
-    if hub_force == "seed":
-        fl = [(H1, r * T1 * R.x), (H2, r * T2 * R.x)]
-    else:
-        fl = [(H1, T1 / r * R.x), (H2, T2 / r * R.x)]
-
-    # In [16]-[18]: Lagrangian and LagrangesMethod with the constraints.
-    Lag = Lagrangian(N, Wheel1, Wheel2, Body)
-    # The post's keyword ``coneqs`` is spelled ``nonhol_coneqs`` since SymPy 1.0.
-    lm = LagrangesMethod(Lag, q, nonhol_coneqs=coneqs, forcelist=fl, frame=N)
-    lm.form_lagranges_equations()
+    # In [3]-[18]: frames, bodies, constraints, forces, Lagrange's equations: the
+    # literal port shared with the benchmark's baseline (scripts/post_method.py).
+    post = post_method.lagranges_method(hub_force)
+    lm, q, dq, N = post.lm, post.q, post.dq, post.frame
+    Wheel1, Wheel2, Body = post.bodies
+    T1, T2 = post.torques
+    c = post.constraint_matrix
+    Izz, t_w, m_w, r, m_b, w, d, Ixx, Iyy = (
+        post.symbols[k] for k in ("Izz", "t_w", "m_w", "r", "m_b", "w", "d", "Ixx", "Iyy"))
 
     # In [21]: motor model, tau = K i (the current equations are evaluated numerically).
     i_1, i_2 = dynamicsymbols("i_1, i_2")

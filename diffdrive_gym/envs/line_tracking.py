@@ -32,6 +32,13 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, (2,), np.float32)
 
 
+def check_render_mode(render_mode: str | None, allowed: list[str]) -> str | None:
+    """``render_mode`` if it is None or in ``allowed``, else a ValueError listing them."""
+    if render_mode is not None and render_mode not in allowed:
+        raise ValueError(f"render_mode must be None or one of {allowed}, got {render_mode!r}")
+    return render_mode
+
+
 def as_action_array(action: Any, shape: tuple[int, ...]) -> np.ndarray:
     """``action`` as C-contiguous float64 of ``shape``, or a ValueError naming the form."""
     try:
@@ -131,14 +138,9 @@ class LineTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         task = LineTask(control_dt, v_max, v_ref, line_point, line_heading,
                         motor_constant_range, start_offset, start_heading, max_cross_track,
                         max_heading_error)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.batch = RobotBatch(1, task, RobotParams.coerce(params), hub_force)
         self.task = task
-        self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / task.control_dt}
         self.action_space = action_space()
         self.observation_space = observation_space()

@@ -16,6 +16,7 @@ from diffdrive_gym.envs.line_tracking import (
     LineTrackingEnv,
     action_space,
     as_action_array,
+    check_render_mode,
     draw_robot,
     observation_space,
 )
@@ -74,11 +75,7 @@ class LineTrackingVectorEnv(VectorEnv):
             raise ValueError(
                 f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}"
             )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         task = LineTask(control_dt, v_max, v_ref, line_point, line_heading,
                         motor_constant_range, start_offset, start_heading, max_cross_track,
                         max_heading_error)
@@ -86,7 +83,6 @@ class LineTrackingVectorEnv(VectorEnv):
         self.max_episode_steps = int(max_episode_steps)
         self.task = task
         self.batch = RobotBatch(self.num_envs, task, RobotParams.coerce(params), hub_force)
-        self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / task.control_dt}
         self.single_action_space = action_space()
         self.single_observation_space = observation_space()
