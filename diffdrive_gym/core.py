@@ -169,7 +169,9 @@ def stable_substeps(
     voltage magnitude applied (sets the probe speeds). A pure function of its arguments,
     memoised: repeated calls with the same robots cost a dictionary look-up.
     """
-    rows = np.unique(np.ascontiguousarray(np.atleast_2d(params), dtype=np.float64), axis=0)
+    rows = np.ascontiguousarray(np.atleast_2d(params), dtype=np.float64)
+    if len(rows) > 1:
+        rows = np.unique(rows, axis=0)  # (np.unique costs 40 us; one robot skips it)
     return _stable_substeps(rows.tobytes(), rows.shape, float(control_dt), float(v_max),
                             hub_force, float(margin))
 

@@ -64,7 +64,9 @@ def _volts_table(voltages: Voltages, t: np.ndarray) -> np.ndarray:
     if callable(voltages):
         return np.array([_voltage_pair(voltages(float(tk)), f"voltages({float(tk):g})")
                          for tk in t[:-1]])
-    return np.tile(_voltage_pair(voltages, "voltages"), (len(t) - 1, 1))
+    table = np.empty((len(t) - 1, N_INPUTS))
+    table[:] = _voltage_pair(voltages, "voltages")
+    return table
 
 
 def simulate(
