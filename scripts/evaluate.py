@@ -210,7 +210,7 @@ def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Pa
 
     for name in agent_names:
         env = RecordVideo(gym.make(diffdrive_gym.ENV_ID, render_mode="rgb_array"),
-                          video_folder=str(out / "videos"), name_prefix=name,
+                          video_folder=str(out / "videos" / name), name_prefix=name,
                           episode_trigger=lambda _: True, disable_logger=True)
         run_episode(env, make_agent(name, **agent_kwargs.get(name, {})), name, POST_CASE)
         env.close()

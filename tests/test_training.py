@@ -74,6 +74,13 @@ def test_evaluate_runs_on_the_trained_model(tiny_run: Path, tmp_path: Path) -> N
         assert (tmp_path / name).stat().st_size > 0, name
 
 
+def test_evaluate_records_a_video_per_agent(tmp_path: Path) -> None:
+    run_script("scripts/evaluate.py", "--agents", "open_loop", "--episodes", "1",
+               "--no-plots", "--video", "--out", str(tmp_path))
+    videos = list((tmp_path / "videos" / "open_loop").glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 10_000
+
+
 def test_evaluate_rejects_bad_arguments(tmp_path: Path) -> None:
     done = subprocess.run([sys.executable, "scripts/evaluate.py", "--episodes", "0",
                            "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True)
