@@ -117,9 +117,9 @@ def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: in
 
 COLUMNS = [
     ("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
-    ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.2g}"),
-    ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.2g}"),
-    ("post case ss RMS e (cm)", "post_case_ss_rms_cte_m", 100.0, "{:.2g}"),
+    ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("post case ss RMS e (cm)", "post_case_ss_rms_cte_m", 100.0, "{:.3g}"),
     ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
     ("distance (m)", "distance_m", 1.0, "{:.2f}"),
     ("effort", "effort", 1.0, "{:.3f}"),
