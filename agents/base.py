@@ -24,36 +24,10 @@ from diffdrive_gym.envs.task import (
 )
 from diffdrive_gym.layout import check_hub_force
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import positive_number
 
 N_OBSERVATIONS = len(OBSERVATION_NAMES)
 _INDEX = {name: k for k, name in enumerate(OBSERVATION_NAMES)}
-
-
-def positive_number(name: str, value: Any) -> float:
-    """``value`` as a float if it is a finite number > 0, else ValueError naming ``name``."""
-    is_number = isinstance(value, (int, float, np.floating, np.integer))
-    if isinstance(value, bool) or not is_number or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def coerce_options(cls: type, value: Any, name: str) -> Any:
-    """An instance of the frozen dataclass ``cls`` from itself, a dict of its fields or None.
-
-    Unknown fields and other types raise ValueError naming ``name`` and the fields.
-    """
-    if value is None:
-        return cls()
-    if isinstance(value, cls):
-        return value
-    fields = [field.name for field in dataclasses.fields(cls)]
-    if isinstance(value, dict):
-        unknown = sorted(set(value) - set(fields))
-        if unknown:
-            raise ValueError(f"{name} has unknown field(s) {unknown}; allowed: {fields}")
-        return cls(**value)
-    raise ValueError(f"{name} must be a {cls.__name__}, a dict of its fields {fields} or None, "
-                     f"got {type(value).__name__}")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,14 +12,13 @@ from agents.base import (
     Agent,
     EnvSettings,
     Integrator,
-    coerce_options,
     decode,
-    positive_number,
 )
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.layout import STATE_NAMES
 from diffdrive_gym.linearize import LinearModel, linearize
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import coerce_dataclass, positive_number
 
 ERROR_STATES: tuple[str, ...] = ("y", "theta", "phi1_dot", "phi2_dot", "i1", "i2")
 """The model states the controller feeds back (deviations from straight driving)."""
@@ -209,7 +208,7 @@ class LQRAgent(Agent):
         integral_band: float = 0.1,
     ) -> None:
         super().__init__(v_ref, v_max, control_dt, params, hub_force)
-        self.weights = weights = coerce_options(LQRWeights, weights, "weights")
+        self.weights = weights = coerce_dataclass(LQRWeights, weights, "weights")
         self.design = design(self.settings, weights)
         dt = self.settings.control_dt
         self.cross_track_integral = Integrator(

@@ -7,9 +7,10 @@ import math
 
 import numpy as np
 
-from agents.base import Agent, Integrator, coerce_options, decode, positive_number
+from agents.base import Agent, Integrator, decode
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import coerce_dataclass, positive_number
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,7 +96,7 @@ class PIDAgent(Agent):
         gains: PIDGains | dict | None = None,
     ) -> None:
         super().__init__(v_ref, v_max, control_dt, params, hub_force)
-        self.gains = gains = coerce_options(PIDGains, gains, "gains")
+        self.gains = gains = coerce_dataclass(PIDGains, gains, "gains")
         dt = self.settings.control_dt
         self.cross_track_integral = Integrator(dt, INTEGRAL_LIMIT, gains.integral_band)
         self.speed_integral = Integrator(

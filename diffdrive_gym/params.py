@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from diffdrive_gym.layout import PARAMETER_NAMES
+from diffdrive_gym.validation import coerce_dataclass, finite_number, positive_number
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,39 +44,17 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
+            name = f"RobotParams.{field.name}"
             value = getattr(self, field.name)
-            is_number = isinstance(value, (int, float, np.floating, np.integer))
-            if isinstance(value, bool) or not is_number:
-                raise ValueError(
-                    f"RobotParams.{field.name} must be a real number, got {value!r}"
-                )
-            value = float(value)
-            if not math.isfinite(value):
-                raise ValueError(f"RobotParams.{field.name} must be finite, got {value!r}")
-            if field.name != "d" and value <= 0.0:
-                raise ValueError(
-                    f"RobotParams.{field.name} must be > 0, got {value!r}"
-                )
-            object.__setattr__(self, field.name, value)
+            # d may be any finite distance (behind the axle too); the rest are > 0.
+            checked = finite_number(name, value) if field.name == "d" else \
+                positive_number(name, value)
+            object.__setattr__(self, field.name, checked)
 
     @classmethod
     def coerce(cls, params: RobotParams | Mapping[str, Any] | None) -> RobotParams:
         """Accept a RobotParams, a mapping of field overrides, or None (the defaults)."""
-        if params is None:
-            return cls()
-        if isinstance(params, cls):
-            return params
-        if isinstance(params, Mapping):
-            unknown = sorted(map(str, set(params) - set(PARAMETER_NAMES)))
-            if unknown:
-                raise ValueError(
-                    f"params has unknown field(s) {unknown}; allowed: {list(PARAMETER_NAMES)}"
-                )
-            return cls(**params)
-        raise ValueError(
-            "params must be a RobotParams, a dict of its fields or None, "
-            f"got {type(params).__name__}"
-        )
+        return coerce_dataclass(cls, params, "params")
 
     def replace(self, **changes: float) -> RobotParams:
         """A copy with some fields changed (validated again)."""

@@ -11,6 +11,7 @@ import numpy as np
 from diffdrive_gym import core
 from diffdrive_gym.layout import N_INPUTS, N_STATES, STATE_NAMES, check_hub_force
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import is_real
 
 MAX_DEFAULT_DT = 0.01
 """s, the default step is the RK4-stable step (margin 2) but never longer than this."""
@@ -41,10 +42,6 @@ class Trajectory:
     def __getitem__(self, name: str) -> np.ndarray:
         """A state's time series by name, e.g. ``traj["y"]``."""
         return self.states[:, self.state_names.index(name)]
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
 
 
 def _voltage_pair(value: object, where: str) -> np.ndarray:
@@ -98,12 +95,12 @@ def simulate(
     """
     params = RobotParams.coerce(params)
     check_hub_force(hub_force)
-    if not (_is_number(t_final) and math.isfinite(t_final) and t_final > 0):
+    if not (is_real(t_final) and math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"t_final must be a finite number > 0 s, got {t_final!r}")
     t_final = float(t_final)
     first_volts = _voltage_pair(voltages(0.0) if callable(voltages) else voltages,
                                 "voltages(0)" if callable(voltages) else "voltages")
-    if dt is not None and not (_is_number(dt) and math.isfinite(dt) and 0 < dt <= t_final):
+    if dt is not None and not (is_real(dt) and math.isfinite(dt) and 0 < dt <= t_final):
         raise ValueError(f"dt must be a number in (0, t_final={t_final}] s, got {dt!r}")
     start = _initial_state(x0)
     v_max = max(1.0, float(np.max(np.abs(first_volts))))

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from diffdrive_gym.validation import finite_number, positive_number
+
 OBSERVATION_NAMES: tuple[str, ...] = (
     "cross_track_error",  # e / 0.5 m, signed, positive = left of the line
     "sin_heading_error",  # sin(theta - line heading)
@@ -46,19 +48,6 @@ RUNNING, OFF_LINE, HEADING, NON_FINITE = 0, 1, 2, 3
 TERMINATION_REASONS = ("", "cross_track_error", "heading_error", "non_finite_state")
 
 
-def _positive(name: str, value: float) -> float:
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)
-            and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def _finite(name: str, value: float) -> float:
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
 @dataclasses.dataclass(frozen=True)
 class LineTask:
     """What the robot is asked to do, and how episodes start and end.
@@ -89,23 +78,23 @@ class LineTask:
 
     def __post_init__(self) -> None:
         for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, positive_number(name, getattr(self, name)))
         for name in ("start_offset", "start_heading"):
-            value = _finite(name, getattr(self, name))
+            value = finite_number(name, getattr(self, name))
             if value < 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "line_heading", _finite("line_heading", self.line_heading))
+        object.__setattr__(self, "line_heading", finite_number("line_heading", self.line_heading))
         point = tuple(self.line_point)
         if len(point) != 2:
             raise ValueError(f"line_point must be (x, y), got {self.line_point!r}")
-        object.__setattr__(self, "line_point", tuple(_finite("line_point", c) for c in point))
+        object.__setattr__(self, "line_point", tuple(finite_number("line_point", c) for c in point))
         bounds = tuple(self.motor_constant_range)
         if len(bounds) != 2:
             raise ValueError(
                 f"motor_constant_range must be (lo, hi), got {self.motor_constant_range!r}"
             )
-        lo, hi = (_positive("motor_constant_range", b) for b in bounds)
+        lo, hi = (positive_number("motor_constant_range", b) for b in bounds)
         if lo > hi:
             raise ValueError(f"motor_constant_range must have lo <= hi, got {bounds!r}")
         object.__setattr__(self, "motor_constant_range", (lo, hi))

@@ -1,0 +1,50 @@
+"""Checks for user input shared by every layer: each failure is a ValueError that names
+the offending field and what it may be."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+import numpy as np
+
+T = TypeVar("T")
+
+
+def is_real(value: Any) -> bool:
+    """A Python or numpy real number (bool excluded)."""
+    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+
+
+def finite_number(name: str, value: Any) -> float:
+    """``value`` as a float if it is a finite real number, else ValueError naming ``name``."""
+    if not (is_real(value) and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def positive_number(name: str, value: Any) -> float:
+    """``value`` as a float if it is a finite number > 0, else ValueError naming ``name``."""
+    if not (is_real(value) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def coerce_dataclass(cls: type[T], value: T | Mapping[str, Any] | None, name: str) -> T:
+    """An instance of the dataclass ``cls``: ``value`` itself, ``cls(**value)`` for a
+    mapping of its fields, or ``cls()`` for None. Unknown fields and other types raise
+    ValueError naming ``name`` and the allowed fields."""
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return value
+    fields = [field.name for field in dataclasses.fields(cls)]
+    if isinstance(value, Mapping):
+        unknown = sorted(map(str, set(value) - set(fields)))
+        if unknown:
+            raise ValueError(f"{name} has unknown field(s) {unknown}; allowed: {fields}")
+        return cls(**value)
+    raise ValueError(f"{name} must be a {cls.__name__}, a dict of its fields {fields} or None, "
+                     f"got {type(value).__name__}")
