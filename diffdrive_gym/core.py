@@ -19,7 +19,7 @@ from types import ModuleType
 import numpy as np
 
 from diffdrive_gym.codegen import kernel, load_kernels
-from diffdrive_gym.layout import N_INPUTS, N_PARAMETERS, N_STATES, STATE_NAMES
+from diffdrive_gym.layout import N_INPUTS, N_STATES, STATE_NAMES
 
 STABILITY_MARGIN = 2.0
 """The eigenvalues times this margin must lie inside RK4's stability region."""
@@ -200,15 +200,3 @@ def _stable_substeps(rows_bytes: bytes, shape: tuple[int, int], control_dt: floa
         f"no RK4 step up to {control_dt / n:.3g} s is stable for these params "
         f"(fastest pole {largest:.3g} 1/s); check RobotParams"
     )
-
-
-def check_batch(states: np.ndarray, volts: np.ndarray, params: np.ndarray) -> None:
-    """Shapes and dtypes the kernels expect (a cheap guard for direct users)."""
-    n = states.shape[0]
-    for name, array, width in (("states", states, N_STATES), ("volts", volts, N_INPUTS),
-                               ("params", params, N_PARAMETERS)):
-        if array.shape != (n, width) or array.dtype != np.float64 or not array.flags.c_contiguous:
-            raise ValueError(
-                f"{name} must be a C-contiguous float64 array of shape ({n}, {width}), "
-                f"got {array.dtype} {array.shape}"
-            )

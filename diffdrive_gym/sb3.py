@@ -56,7 +56,8 @@ class DiffDriveVecEnv(VecEnv):
         self._actions = actions
 
     def step_wait(self) -> VecEnvStepReturn:
-        obs, reward, terminated, truncated, _ = self.venv.step(self._actions)
+        reward, terminated, truncated = self.venv.advance(self._actions)
+        obs = self.venv.batch.obs.copy()
         dones = terminated | truncated
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         done_rows = np.flatnonzero(dones)

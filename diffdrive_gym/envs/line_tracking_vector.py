@@ -125,6 +125,12 @@ class LineTrackingVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        reward, terminated, truncated = self.advance(actions)
+        return self.batch.obs.copy(), reward, terminated, truncated, self._infos()
+
+    def advance(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`step` without the infos: (reward, terminated, truncated); the new
+        observations are in ``self.batch.obs`` (for the SB3 adapter, which has its own)."""
         batch = self.batch
         batch.step(as_action_array(actions, (self.num_envs, 2)))
         terminated = batch.status != 0
@@ -137,7 +143,7 @@ class LineTrackingVectorEnv(VectorEnv):
             terminated[restarting] = False
             truncated[restarting] = False
         self._needs_reset = terminated | truncated
-        return batch.obs.copy(), reward, terminated, truncated, self._infos()
+        return reward, terminated, truncated
 
     def restart(self, rows: np.ndarray) -> None:
         """Start new episodes now for the envs in ``rows`` (int64 indices), from their own
