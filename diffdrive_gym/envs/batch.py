@@ -83,9 +83,7 @@ class RobotBatch:
         self.status = np.zeros(n, dtype=np.int64)
         self.errors = np.zeros((n, 3))
         self.elapsed = np.zeros(n, dtype=np.int64)  # control steps since each robot's reset
-        lo, hi = task.motor_constant_range
-        corners = np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)])
-        self.n_substeps = self._substeps_for(corners)
+        self.n_substeps = self._substeps_for_range(task.motor_constant_range)
         self._load_kernels()
 
     def set_task(self, **changes: Any) -> LineTask:
@@ -96,9 +94,7 @@ class RobotBatch:
         task = dataclasses.replace(self.task, **changes)
         if task.control_dt != self.task.control_dt or task.v_max != self.task.v_max:
             raise ValueError("control_dt and v_max are fixed when the env is made")
-        lo, hi = task.motor_constant_range
-        corners = np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)])
-        self.n_substeps = max(self.n_substeps, self._substeps_for(corners))
+        self.n_substeps = max(self.n_substeps, self._substeps_for_range(task.motor_constant_range))
         self.task = task
         self.task_array = task.to_array()
         return task
@@ -114,6 +110,11 @@ class RobotBatch:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._load_kernels()
+
+    def _substeps_for_range(self, motor_constant_range: tuple[float, float]) -> int:
+        """Substeps for every (K1, K2) a range can draw: its four corners bound the poles."""
+        lo, hi = motor_constant_range
+        return self._substeps_for(np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)]))
 
     def _substeps_for(self, motor_constants: np.ndarray) -> int:
         rows = np.tile(self.params_nominal.to_array(), (len(motor_constants), 1))
