@@ -593,6 +593,31 @@ def bench_memory(ctx: Context) -> None:
                  baseline="target: the N = 1024 env uses < 200 MB", target=1.0)
 
 
+# --------------------------------------------------------------------------- agents
+
+
+@section("agents", "controllers: time per act(obs) against one env step")
+def bench_agents(ctx: Context) -> None:
+    import gymnasium as gym
+
+    from agents import AGENT_NAMES, make_agent
+
+    report = ctx.report
+    env = gym.make(diffdrive_gym.ENV_ID).unwrapped
+    obs, _ = env.reset(seed=0)
+    action = np.array([0.5, 0.5], dtype=np.float32)
+    step = median_seconds(lambda: env.step(action), ctx.repeats(2001, 501), warmup=True)
+    report.value("env.step (single env)", step, "s")
+    for name in AGENT_NAMES:
+        agent = make_agent(name)
+        agent.reset()
+        act = median_seconds(lambda agent=agent: agent.act(obs), ctx.repeats(2001, 501),
+                             warmup=True)
+        report.value(f"{name}.act", act, "s")
+        report.ratio(f"{name}: 1 ms / act", 1e-3, act, baseline="target: act < 1 ms",
+                     target=1.0 if name == "ppo" else None)
+
+
 # --------------------------------------------------------------------------- main
 
 
