@@ -18,7 +18,7 @@ from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.layout import STATE_NAMES
 from diffdrive_gym.linearize import LinearModel, linearize
 from diffdrive_gym.params import RobotParams
-from diffdrive_gym.validation import coerce_dataclass, positive_number
+from diffdrive_gym.validation import check_fields, coerce_dataclass, positive_number
 
 ERROR_STATES: tuple[str, ...] = ("y", "theta", "phi1_dot", "phi2_dot", "i1", "i2")
 """The model states the controller feeds back (deviations from straight driving)."""
@@ -63,9 +63,7 @@ class LQRWeights:
     voltage: float = 4.0
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            object.__setattr__(self, field.name, positive_number(
-                f"LQRWeights.{field.name}", getattr(self, field.name)))
+        check_fields(self)
 
     def q_matrix(self) -> np.ndarray:
         """(8, 8) state weight for (e, theta, phi1', phi2', i1, i2, int e, int dv)."""

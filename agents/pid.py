@@ -10,7 +10,7 @@ import numpy as np
 from agents.base import Agent, Integrator, decode
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.params import RobotParams
-from diffdrive_gym.validation import coerce_dataclass, positive_number
+from diffdrive_gym.validation import check_fields, coerce_dataclass
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,9 +57,7 @@ class PIDGains:
     max_speed_correction: float = 0.25
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            object.__setattr__(self, field.name,
-                               positive_number(f"PIDGains.{field.name}", getattr(self, field.name)))
+        check_fields(self)
         if self.max_heading >= math.pi / 2:
             raise ValueError(
                 f"PIDGains.max_heading must be in (0, pi/2) rad, got {self.max_heading!r}"

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from diffdrive_gym.layout import PARAMETER_NAMES
-from diffdrive_gym.validation import coerce_dataclass, finite_number, positive_number
+from diffdrive_gym.validation import check_fields, coerce_dataclass
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,13 +43,7 @@ class RobotParams:
     K2: float = 1.0
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            name = f"RobotParams.{field.name}"
-            value = getattr(self, field.name)
-            # d may be any finite distance (behind the axle too); the rest are > 0.
-            checked = finite_number(name, value) if field.name == "d" else \
-                positive_number(name, value)
-            object.__setattr__(self, field.name, checked)
+        check_fields(self, finite_only=("d",))  # d may be behind the axle; the rest are > 0
 
     @classmethod
     def coerce(cls, params: RobotParams | Mapping[str, Any] | None) -> RobotParams:

@@ -32,6 +32,16 @@ def positive_number(name: str, value: Any) -> float:
     return float(value)
 
 
+def check_fields(instance: Any, finite_only: tuple[str, ...] = ()) -> None:
+    """Validate every field of a frozen dataclass in place, as a float: finite and > 0,
+    or only finite for the fields named in ``finite_only``. Call from __post_init__."""
+    for field in dataclasses.fields(instance):
+        name = f"{type(instance).__name__}.{field.name}"
+        value = getattr(instance, field.name)
+        check = finite_number if field.name in finite_only else positive_number
+        object.__setattr__(instance, field.name, check(name, value))
+
+
 def coerce_dataclass(cls: type[T], value: T | Mapping[str, Any] | None, name: str) -> T:
     """An instance of the dataclass ``cls``: ``value`` itself, ``cls(**value)`` for a
     mapping of its fields, or ``cls()`` for None. Unknown fields and other types raise
