@@ -19,7 +19,8 @@ from types import ModuleType
 import numpy as np
 
 from diffdrive_gym.codegen import kernel, load_kernels
-from diffdrive_gym.layout import N_INPUTS, N_STATES, STATE_NAMES
+from diffdrive_gym.generated import N_CONSTANTS, constants, rhs
+from diffdrive_gym.layout import N_INPUTS, N_STATES, P_K1, P_K2, S_PHI1_DOT, S_PHI2_DOT
 
 STABILITY_MARGIN = 2.0
 """The eigenvalues times this margin must lie inside RK4's stability region."""
@@ -33,17 +34,17 @@ def rk4_step(s, v, c, h, k1, k2, k3, k4, tmp):
 
     c: the robot's ``constants(p, c)`` vector; k1..k4, tmp: scratch of s's shape.
     """
-    n = N_STATES  # noqa: F821 - a compile-time constant of the generated module
-    rhs(s, v, c, k1)  # noqa: F821 - rhs and constants are generated from the model
+    n = N_STATES
+    rhs(s, v, c, k1)
     for m in range(n):
         tmp[m] = s[m] + 0.5 * h * k1[m]
-    rhs(tmp, v, c, k2)  # noqa: F821
+    rhs(tmp, v, c, k2)
     for m in range(n):
         tmp[m] = s[m] + 0.5 * h * k2[m]
-    rhs(tmp, v, c, k3)  # noqa: F821
+    rhs(tmp, v, c, k3)
     for m in range(n):
         tmp[m] = s[m] + h * k3[m]
-    rhs(tmp, v, c, k4)  # noqa: F821
+    rhs(tmp, v, c, k4)
     for m in range(n):
         s[m] += h / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
 
@@ -55,9 +56,9 @@ def rk4_advance(states, volts, params, h, n_steps):
     Shapes: states (n, 9), volts (n, 2), params (n, 11).
     """
     scratch = np.empty((5, states.shape[1]))
-    c = np.empty(N_CONSTANTS)  # noqa: F821
+    c = np.empty(N_CONSTANTS)
     for j in range(states.shape[0]):
-        constants(params[j], c)  # noqa: F821
+        constants(params[j], c)
         for _ in range(n_steps):
             rk4_step(states[j], volts[j], c, h, scratch[0], scratch[1],
                      scratch[2], scratch[3], scratch[4])
@@ -70,9 +71,9 @@ def rk4_trajectory(states, volts, params, h, n_sub):
 
     Shapes: states (n + 1, 9), volts (n, 2), params (11,).
     """
-    scratch = np.empty((5, N_STATES))  # noqa: F821
-    c = np.empty(N_CONSTANTS)  # noqa: F821
-    constants(params, c)  # noqa: F821
+    scratch = np.empty((5, N_STATES))
+    c = np.empty(N_CONSTANTS)
+    constants(params, c)
     for k in range(volts.shape[0]):
         states[k + 1] = states[k]
         for _ in range(n_sub):
@@ -83,27 +84,27 @@ def rk4_trajectory(states, volts, params, h, n_sub):
 @kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
 def rhs_batch(states, volts, params, out):
     """The model's right-hand side for every robot: out (n, 9)."""
-    c = np.empty(N_CONSTANTS)  # noqa: F821
+    c = np.empty(N_CONSTANTS)
     for j in range(states.shape[0]):
-        constants(params[j], c)  # noqa: F821
-        rhs(states[j], volts[j], c, out[j])  # noqa: F821
+        constants(params[j], c)
+        rhs(states[j], volts[j], c, out[j])
 
 
 @kernel("void(float64[::1], float64[::1], float64[::1], float64[:, ::1])")
 def rhs_jacobian(s, v, p, jac):
     """d rhs / d state by central differences: jac[i, k] = d f_i / d s_k, shape (9, 9)."""
-    n = N_STATES  # noqa: F821
-    c = np.empty(N_CONSTANTS)  # noqa: F821
-    constants(p, c)  # noqa: F821
+    n = N_STATES
+    c = np.empty(N_CONSTANTS)
+    constants(p, c)
     probe = s.copy()
     forward = np.empty(n)
     backward = np.empty(n)
     for k in range(n):
         step = 1e-6 * max(1.0, abs(s[k]))
         probe[k] = s[k] + step
-        rhs(probe, v, c, forward)  # noqa: F821
+        rhs(probe, v, c, forward)
         probe[k] = s[k] - step
-        rhs(probe, v, c, backward)  # noqa: F821
+        rhs(probe, v, c, backward)
         probe[k] = s[k]
         for i in range(n):
             jac[i, k] = (forward[i] - backward[i]) / (2.0 * step)
@@ -132,13 +133,13 @@ def rk4_stability(z: np.ndarray) -> np.ndarray:
 
 def _probe_states(params: np.ndarray, v_max: float) -> list[np.ndarray]:
     """Rest, full speed ahead and spinning on the spot: where the fastest poles sit."""
-    k_min = float(np.min(params[:, [9, 10]]))
+    k_min = float(np.min(params[:, [P_K1, P_K2]]))
     top_rate = v_max / k_min  # rad/s, no-load wheel rate at full voltage
     rest = np.zeros(N_STATES)
     ahead = rest.copy()
-    ahead[[STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot")]] = top_rate
+    ahead[[S_PHI1_DOT, S_PHI2_DOT]] = top_rate
     spin = rest.copy()
-    spin[[STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot")]] = (top_rate, -top_rate)
+    spin[[S_PHI1_DOT, S_PHI2_DOT]] = (top_rate, -top_rate)
     return [rest, ahead, spin]
 
 

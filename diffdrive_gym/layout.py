@@ -1,7 +1,10 @@
-"""The order of the numbers in the state, input and parameter vectors.
+"""The order of the numbers in the state, input and parameter vectors, and their names.
 
 The symbolic model, the generated kernels and every array in the package share this
-layout, so it lives in one small module that imports nothing heavy (no sympy).
+layout, so it lives in one small module that imports nothing heavy (no sympy). Kernels
+index arrays only through the named constants below (``S_*`` states, ``V_*`` inputs,
+``P_*`` parameters); :mod:`diffdrive_gym.codegen` emits the same names, with the same
+values, into the generated module, and its cache key covers this file.
 """
 
 STATE_NAMES: tuple[str, ...] = (
@@ -24,6 +27,29 @@ HUB_FORCE_LAWS: tuple[str, ...] = ("wheel", "seed")
 N_STATES = len(STATE_NAMES)
 N_INPUTS = len(INPUT_NAMES)
 N_PARAMETERS = len(PARAMETER_NAMES)
+
+S_X, S_Y, S_THETA, S_PHI1, S_PHI2, S_PHI1_DOT, S_PHI2_DOT, S_I1, S_I2 = range(N_STATES)
+V_1, V_2 = range(N_INPUTS)
+P_IZZ, P_T_W, P_M_W, P_R, P_M_B, P_W, P_D, P_R_COIL, P_L, P_K1, P_K2 = range(N_PARAMETERS)
+
+
+def _prefixed(prefix: str, names: tuple[str, ...], overrides: dict[str, str]) -> dict[str, int]:
+    return {prefix + overrides.get(name, name).upper(): k for k, name in enumerate(names)}
+
+
+KERNEL_CONSTANTS: dict[str, int] = {
+    "N_STATES": N_STATES,
+    "N_INPUTS": N_INPUTS,
+    "N_PARAMETERS": N_PARAMETERS,
+    **_prefixed("S_", STATE_NAMES, {}),
+    **_prefixed("V_", ("1", "2"), {}),
+    # "R" (coil resistance) and "r" (wheel radius) differ only in case: P_R is the radius.
+    **_prefixed("P_", PARAMETER_NAMES, {"R": "r_coil", "r": "r"}),
+}
+"""Every named index above, as the generated module defines it (codegen emits these)."""
+
+assert all(globals()[name] == value for name, value in KERNEL_CONSTANTS.items()), \
+    "the named indices disagree with STATE_NAMES / PARAMETER_NAMES"
 
 
 def check_hub_force(hub_force: str) -> str:

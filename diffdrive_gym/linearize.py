@@ -19,25 +19,23 @@ Jacobian is the true linearisation; ``tests/test_linearize.py`` checks it agains
 central finite differences of the compiled core.
 
 The symbolic derivation costs a few seconds (sympy); each linear model is therefore
-cached in memory and on disk beside the compiled kernels (``codegen.cache_dir()``),
-keyed by a hash of the model's and this module's source, the sympy version and the
-operating point, so a warm process never imports sympy here.
+cached in memory and on disk beside the compiled kernels (:mod:`diffdrive_gym.cache`,
+checksummed), keyed by a hash of the model's, the layout's and this module's source, the
+sympy version and the operating point, so a warm process never imports sympy here.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
+import io
 import math
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from diffdrive_gym import codegen
+from diffdrive_gym import cache
 from diffdrive_gym.layout import (
     N_INPUTS,
     N_PARAMETERS,
@@ -170,44 +168,40 @@ def _check_v_ref(v_ref: float) -> float:
 
 
 def _cache_path(params: RobotParams, hub_force: str, v_ref: float) -> Path:
-    digest = hashlib.sha256()
     here = Path(__file__)
-    for part in (here.read_text(), here.with_name("model.py").read_text(),
-                 codegen._version("sympy"), hub_force, repr(v_ref),
-                 repr(params.to_array().tolist())):
-        digest.update(part.encode())
-        digest.update(b"\0")
-    return codegen.cache_dir() / f"linear_{hub_force}_{digest.hexdigest()[:20]}.npz"
+    key = cache.content_key(
+        [*cache.source_of(here, here.with_name("model.py"), here.with_name("layout.py")),
+         hub_force, repr(v_ref), repr(params.to_array().tolist())],
+        toolchain=("sympy",),
+    )
+    return cache.cache_dir() / f"linear_{hub_force}_{key}.npz"
 
 
 def _load(path: Path) -> dict[str, np.ndarray] | None:
-    """The cached arrays, or None if the file is missing or not what we wrote."""
+    """The cached arrays, or None if the file is missing or fails its checksum."""
     shapes = {"A": (N_STATES, N_STATES), "B": (N_STATES, N_INPUTS), "state": (N_STATES,),
               "volts": (N_INPUTS,)}
+    payload = cache.read_checksummed(path)
+    if payload is None:
+        return None
     try:
-        with np.load(path) as data:
+        with np.load(io.BytesIO(payload)) as data:
             arrays = {name: np.array(data[name], dtype=np.float64) for name in shapes}
     except (OSError, KeyError, ValueError, EOFError):
         return None
-    for name, shape in shapes.items():
-        if arrays[name].shape != shape or not np.all(np.isfinite(arrays[name])):
-            return None
+    if any(arrays[name].shape != shape for name, shape in shapes.items()):
+        return None
     return arrays
 
 
 def _save(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write atomically (temporary file + os.replace); a failure only costs the cache."""
+    """Write the arrays to the cache; a failure (read-only disk) only costs the cache."""
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp.npz")
+        cache.write_checksummed(path, buffer.getvalue())
     except OSError:
-        return
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
-        os.replace(tmp, path)
-    except OSError:
-        Path(tmp).unlink(missing_ok=True)
+        pass
 
 
 @functools.lru_cache(maxsize=64)

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diffdrive_gym import RobotParams, codegen, simulate
+from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym import cache as cache_module
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 300  # s per process; a cold build takes ~10 s
@@ -64,11 +65,11 @@ def finish(process: subprocess.Popen) -> dict:
 
 
 def is_intact(path: Path) -> bool:
-    """The generated file's first line carries the sha256 of the rest (codegen's format)."""
-    first, _, body = path.read_text().partition("\n")
-    prefix = "# diffdrive-gym generated kernels, sha256="
+    """The generated file's first line carries the sha256 of the rest (the cache's format)."""
+    first, _, body = path.read_bytes().partition(b"\n")
+    prefix = b"# diffdrive-gym cache, sha256="
     return first.startswith(prefix) and first[len(prefix):] == hashlib.sha256(
-        body.encode()).hexdigest()
+        body).hexdigest().encode()
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +84,7 @@ def cache(tmp_path_factory) -> CacheDir:
     """An empty cache directory and an environment whose processes use it."""
     path = tmp_path_factory.mktemp("kernel_cache")
     env = dict(os.environ)
-    env[codegen.CACHE_ENV_VAR] = str(path)
+    env[cache_module.CACHE_ENV_VAR] = str(path)
     env.pop("NUMBA_CACHE_DIR", None)  # numba's files go beside the generated module
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
     return CacheDir(path=path, env=env)
@@ -136,8 +137,8 @@ def test_tampered_generated_file_fails_the_checksum(first_build, cache, tmp_path
     copy = tmp_path / path.name
     copy.write_text(tampered)
     assert not is_intact(copy)
-    assert not codegen._is_intact(copy)  # the package's own check agrees
-    assert codegen._is_intact(path)
+    assert cache_module.read_checksummed(copy) is None  # the package's own check agrees
+    assert cache_module.read_checksummed(path) is not None
 
 
 def test_corrupted_numba_cache_is_rebuilt(first_build, cache, expected_end) -> None:
