@@ -1,6 +1,6 @@
 """Compile the symbolic model into numba kernels, once, and cache them on disk.
 
-``load_kernels(hub_force, functions, generated, constants)`` returns a module holding
+``load_kernels(hub_force, functions, constants)`` returns a module holding
 ``constants(p, c)`` and ``rhs(s, v, c, out)`` (the model's right-hand side after
 common-subexpression elimination) and the given kernel functions, all compiled by numba
 in one source file so that calls between them are direct and inlinable. Kernel
@@ -8,8 +8,8 @@ functions are written in plain Python in the layers below (``core``, ``envs``), 
 with :func:`kernel`; they may use only ``math``, ``np``, the model's ``rhs``,
 ``constants`` and ``N_CONSTANTS`` (imported from :mod:`diffdrive_gym.generated`, the one
 boundary with this module's output), named integer constants (``layout.KERNEL_CONSTANTS``
-plus the ``constants`` mapping given) and the other kernels. ``generated`` adds kernel
-source text assembled elsewhere (the env's per-task step, ``envs/assemble.py``).
+plus the ``constants`` mapping given) and the other kernels. A string among ``functions`` is
+kernel source assembled elsewhere (the env's per-task step, ``envs/assemble.py``).
 
 The generated file lives in :func:`diffdrive_gym.cache.cache_dir`; its name is a hash of
 everything that determines its content: the model options, the sources of the
@@ -95,10 +95,14 @@ def cache_dir() -> Path:
     return cache.cache_dir()
 
 
-def kernel_sources(functions: Sequence[Callable]) -> list[str]:
-    """The dedented source of each ``@kernel`` function (ValueError for others)."""
+def kernel_sources(functions: Sequence[Callable | str]) -> list[str]:
+    """The dedented source of each ``@kernel`` function; a string is taken as source text
+    generated elsewhere. ValueError for anything else."""
     sources = []
     for function in functions:
+        if isinstance(function, str):
+            sources.append(function)
+            continue
         if not hasattr(function, "__kernel_signature__"):
             raise ValueError(f"{function.__qualname__} is not marked with @kernel")
         sources.append(textwrap.dedent(inspect.getsource(function)))
@@ -222,10 +226,10 @@ def _import(path: Path, module_name: str) -> ModuleType:
     return module
 
 
-def _module_path(hub_force: str, functions: Sequence[Callable], generated: Sequence[str],
+def _module_path(hub_force: str, functions: Sequence[Callable | str],
                  constants: Mapping[str, int | float]) -> tuple[Path, str, list[str], str]:
     check_hub_force(hub_force)
-    sources = [*kernel_sources(functions), *generated]
+    sources = kernel_sources(functions)
     block = constants_block(constants)
     key = _cache_key(hub_force, [block, *sources])
     return (cache.cache_dir() / f"kernels_{hub_force}_{key}.py",
@@ -240,23 +244,22 @@ def _ensure_written(path: Path, hub_force: str, block: str, sources: Sequence[st
 
 def load_kernels(
     hub_force: str,
-    functions: Sequence[Callable],
-    generated: Sequence[str] = (),
+    functions: Sequence[Callable | str],
     constants: Mapping[str, int | float] | None = None,
 ) -> ModuleType:
-    """The compiled kernels for one hub-force law: ``rhs`` plus ``functions`` (and the
-    kernels in the ``generated`` source texts) by name; ``constants``: extra named
-    integer/float constants the kernels use.
+    """The compiled kernels for one hub-force law: ``rhs`` plus ``functions`` by name, in
+    order (a string is kernel source generated elsewhere; entry points, which compile
+    on import, come after everything they call); ``constants``: extra named integer or
+    float constants the kernels use.
 
     Cold (no cache): derives the model with sympy and compiles (seconds). Warm: imports
     the cached module and numba's cached machine code (no sympy).
     """
     constants = dict(constants or {})
-    request = (hub_force, tuple(functions), tuple(generated), tuple(sorted(constants.items())))
+    request = (hub_force, tuple(functions), tuple(sorted(constants.items())))
     if request in _loaded:
         return _loaded[request]
-    path, module_name, sources, block = _module_path(hub_force, functions, generated,
-                                                     constants)
+    path, module_name, sources, block = _module_path(hub_force, functions, constants)
     with _lock:
         if request in _loaded:
             return _loaded[request]
@@ -274,13 +277,12 @@ def load_kernels(
 
 def plain_kernels(
     hub_force: str,
-    functions: Sequence[Callable],
-    generated: Sequence[str] = (),
+    functions: Sequence[Callable | str],
     constants: Mapping[str, int | float] | None = None,
 ) -> ModuleType:
     """The same module as :func:`load_kernels` builds, run as plain Python (no numba):
     slow, but every kernel can be stepped through in a debugger."""
-    path, module_name, sources, block = _module_path(hub_force, functions, generated,
+    path, module_name, sources, block = _module_path(hub_force, functions,
                                                      dict(constants or {}))
     _ensure_written(path, hub_force, block, sources)
     module = ModuleType(f"{module_name}_plain")

@@ -1,18 +1,26 @@
-"""Register ``DiffDriveLine-v0`` with Gymnasium (done on ``import diffdrive_gym``)."""
+"""Register the envs with Gymnasium (done on ``import diffdrive_gym``)."""
 
 import gymnasium as gym
 
 ENV_ID = "DiffDriveLine-v0"
 MAX_EPISODE_STEPS = 400  # 20 s at the default control_dt = 0.05 s
 
+ENVS: dict[str, dict] = {
+    "DiffDriveLine-v0": {"module": "line_tracking", "cls": "LineTracking", "kwargs": {}},
+}
+"""id -> where its single and vector env live and the kwargs that make the version."""
+
 
 def register() -> None:
-    """Register the env once (idempotent: re-imports do not warn)."""
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        id=ENV_ID,
-        entry_point="diffdrive_gym.envs:LineTrackingEnv",
-        vector_entry_point="diffdrive_gym.envs:LineTrackingVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+    """Register every env once (idempotent: re-imports do not warn)."""
+    for env_id, entry in ENVS.items():
+        if env_id in gym.registry:
+            continue
+        module = f"diffdrive_gym.envs.{entry['module']}"
+        gym.register(
+            id=env_id,
+            entry_point=f"{module}:{entry['cls']}Env",
+            vector_entry_point=f"{module}:{entry['cls']}VectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(entry["kwargs"]),
+        )

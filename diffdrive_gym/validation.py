@@ -58,3 +58,21 @@ def coerce_dataclass(cls: type[T], value: T | Mapping[str, Any] | None, name: st
         return cls(**value)
     raise ValueError(f"{name} must be a {cls.__name__}, a dict of its fields {fields} or None, "
                      f"got {type(value).__name__}")
+
+
+def finite_vector(name: str, value: Any, length: int) -> np.ndarray:
+    """``value`` as float64 (length,) if it is that many finite numbers, else ValueError."""
+    try:
+        vector = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        vector = np.full(length + 1, np.nan)
+    if vector.shape != (length,) or not np.all(np.isfinite(vector)):
+        raise ValueError(f"{name} must be {length} finite numbers, got {value!r}")
+    return vector
+
+
+def positive_integer(name: str, value: Any, minimum: int = 1) -> int:
+    """``value`` as an int if it is an integer >= ``minimum`` (bool excluded), else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)

@@ -1,6 +1,22 @@
-"""Gymnasium environments: ``LineTrackingEnv`` and its natively batched twin."""
+"""Gymnasium environments made of named parts: tasks, terms, one batched step.
 
-from diffdrive_gym.envs.line_tracking import LineTrackingEnv
-from diffdrive_gym.envs.line_tracking_vector import LineTrackingVectorEnv
+``DiffDriveEnv`` (one robot) and ``DiffDriveVectorEnv`` (a batch) run any
+``TrackingTask``; ``LineTrackingEnv`` / ``LineTrackingVectorEnv`` are the line task's.
+"""
 
-__all__ = ["LineTrackingEnv", "LineTrackingVectorEnv"]
+from diffdrive_gym.envs.env import DiffDriveEnv
+from diffdrive_gym.envs.line_tracking import LineTrackingEnv, LineTrackingVectorEnv
+from diffdrive_gym.envs.task import (
+    OBSERVATION_NAMES,
+    TERMINATION_REASONS,
+    LineTask,
+    TrackingTask,
+)
+from diffdrive_gym.envs.terms import ObservationTerm, RewardTerm, TerminationTerm
+from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
+
+__all__ = [
+    "OBSERVATION_NAMES", "TERMINATION_REASONS", "DiffDriveEnv", "DiffDriveVectorEnv",
+    "LineTask", "LineTrackingEnv", "LineTrackingVectorEnv", "ObservationTerm", "RewardTerm",
+    "TerminationTerm", "TrackingTask",
+]

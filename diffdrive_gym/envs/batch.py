@@ -1,173 +1,167 @@
-"""The batch of robots behind both envs: arrays, resets and the compiled step.
+"""The batch of robots behind every env: arrays, resets and the compiled step.
 
-``LineTrackingEnv`` is a batch of one; ``LineTrackingVectorEnv`` a batch of ``num_envs``.
-Everything that decides what an episode is lives here once, so the two envs cannot drift
-apart: sampling the start, applying reset options, stepping, and the ``info`` values.
+A single env is a batch of one, a vector env a batch of ``num_envs``, both made from the
+same task object. Everything that decides what an episode is lives here once, so the
+envs cannot drift apart: sampling the start, applying reset options, stepping, and the
+``info`` values.
+
+The RK4 substep count is fixed when the batch is made, from the worst case of every
+parameter the task may draw or be given (``motor_constant_bounds``); it never changes
+afterwards, so the same seed and options give the same episode bit for bit whatever
+happened before.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from diffdrive_gym import core
-from diffdrive_gym.codegen import load_kernels
-from diffdrive_gym.envs.kernels import ENV_KERNELS
-from diffdrive_gym.envs.task import OBSERVATION_NAMES, LineTask
-from diffdrive_gym.layout import N_STATES, STATE_NAMES, check_hub_force
+from diffdrive_gym.envs.assemble import q_values, task_kernels
+from diffdrive_gym.envs.slots import (
+    ERR_CROSS_TRACK,
+    ERR_HEADING,
+    ERR_PROGRESS,
+    ERR_SPEED,
+    N_ERRORS,
+    N_MEMORY,
+)
+from diffdrive_gym.envs.task import TrackingTask
+from diffdrive_gym.layout import N_STATES, P_K1, P_K2, S_THETA, S_X, check_hub_force
 from diffdrive_gym.params import RobotParams
 
-RESET_OPTIONS = ("motor_constants", "initial_pose")
-_K1, _K2 = 9, 10  # columns of K1, K2 in a parameter row
-_PHI_RATES = slice(STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot") + 1)
-
-
-def _finite_vector(name: str, value: Any, length: int) -> np.ndarray:
-    try:
-        vector = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        vector = np.full(length + 1, np.nan)
-    if vector.shape != (length,) or not np.all(np.isfinite(vector)):
-        raise ValueError(f"{name} must be {length} finite numbers, got {value!r}")
-    return vector
-
-
-def check_reset_options(options: Mapping[str, Any] | None) -> dict[str, np.ndarray]:
-    """Validated reset options: motor_constants (K1, K2) > 0, initial_pose (x, y, theta)."""
-    if options is None:
-        return {}
-    if not isinstance(options, Mapping):
-        raise ValueError(f"options must be a dict, got {type(options).__name__}")
-    unknown = sorted(set(options) - set(RESET_OPTIONS))
-    if unknown:
-        raise ValueError(f"unknown reset option(s) {unknown}; allowed: {list(RESET_OPTIONS)}")
-    checked = {}
-    if "motor_constants" in options:
-        constants = _finite_vector("options['motor_constants']", options["motor_constants"], 2)
-        if np.any(constants <= 0):
-            raise ValueError(
-                f"options['motor_constants'] must be > 0 N m/A, got {options['motor_constants']!r}"
-            )
-        checked["motor_constants"] = constants
-    if "initial_pose" in options:
-        checked["initial_pose"] = _finite_vector(
-            "options['initial_pose']", options["initial_pose"], 3
-        )
-    return checked
+_POSE = slice(S_X, S_THETA + 1)
+_MOTOR_CONSTANTS = [P_K1, P_K2]
 
 
 class RobotBatch:
     """``n`` robots on one task, with one compiled step for all of them.
 
-    Arrays (row j = robot j): states (n, 9), params (n, 11), memory (n, 3) (cross-track
-    integral, previous actions), obs (n, 12) float32, reward (n,), status (n,) (0 running,
-    1 off the line, 2 heading, 3 non-finite), errors (n, 3) (cross-track m, heading rad,
-    speed m/s), elapsed (n,) control steps since the robot's episode began.
+    Arrays (row j = robot j): states (n, 9), params (n, 11), geometry (n, g) the
+    reference rows, memory (n, N_MEMORY), obs (n, n_obs) float32, reward (n,),
+    reward_terms (n, n_reward_terms) the reward terms' values, status (n,) (0 running,
+    else a code named by ``termination_reasons``), errors (n, N_ERRORS), elapsed (n,)
+    control steps since the robot's episode began.
     """
 
-    def __init__(self, n: int, task: LineTask, params: RobotParams, hub_force: str) -> None:
+    def __init__(self, n: int, task: TrackingTask, params: RobotParams, hub_force: str) -> None:
+        if not isinstance(task, TrackingTask):
+            raise ValueError(f"task must be a TrackingTask (e.g. LineTask), got {task!r}")
         self.n = n
-        self.task = task
         self.params_nominal = params
         self.hub_force = check_hub_force(hub_force)
-        self.task_array = task.to_array()
+        self.kernels = task_kernels(task, self.hub_force)
+        self.task = task
+        self.settings = task.settings_array()
+        self.q = q_values(task, self.kernels.layout)
         self.states = np.zeros((n, N_STATES))
         self.params = np.tile(params.to_array(), (n, 1))
-        self.memory = np.zeros((n, 3))
-        self.obs = np.zeros((n, len(OBSERVATION_NAMES)), dtype=np.float32)
+        self.geometry = np.zeros((n, task.reference.geometry_length))
+        self.memory = np.zeros((n, N_MEMORY))
+        self.obs = np.zeros((n, len(self.kernels.observation_names)), dtype=np.float32)
         self.reward = np.zeros(n)
+        self.reward_terms = np.zeros((n, len(self.kernels.reward_names)))
         self.status = np.zeros(n, dtype=np.int64)
-        self.errors = np.zeros((n, 3))
-        self.elapsed = np.zeros(n, dtype=np.int64)  # control steps since each robot's reset
-        self.n_substeps = self._substeps_for_range(task.motor_constant_range)
-        self._load_kernels()
+        self.errors = np.zeros((n, N_ERRORS))
+        self.elapsed = np.zeros(n, dtype=np.int64)
+        self.n_substeps = self._substeps(task.motor_constant_bounds)
+        self._all_active = np.ones(n, dtype=np.bool_)
 
-    def set_task(self, **changes: Any) -> LineTask:
-        """Replace task settings (validated); returns the new task."""
-        unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(LineTask)})
-        if unknown:
-            raise ValueError(f"unknown task setting(s) {unknown}")
-        task = dataclasses.replace(self.task, **changes)
-        if task.control_dt != self.task.control_dt or task.v_max != self.task.v_max:
-            raise ValueError("control_dt and v_max are fixed when the env is made")
-        self.n_substeps = max(self.n_substeps, self._substeps_for_range(task.motor_constant_range))
-        self.task = task
-        self.task_array = task.to_array()
-        return task
-
-    def _load_kernels(self) -> None:
-        self._kernels = load_kernels(self.hub_force, (core.rk4_step, *ENV_KERNELS))
-
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        del state["_kernels"]  # a compiled module: re-loaded (from the disk cache) on unpickling
+        del state["kernels"]  # a compiled module: re-loaded (from the disk cache) on unpickling
         return state
 
-    def __setstate__(self, state: dict) -> None:
+    def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._load_kernels()
+        self.kernels = task_kernels(self.task, self.hub_force)
 
-    def _substeps_for_range(self, motor_constant_range: tuple[float, float]) -> int:
-        """Substeps for every (K1, K2) a range can draw: its four corners bound the poles."""
-        lo, hi = motor_constant_range
-        return self._substeps_for(np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)]))
-
-    def _substeps_for(self, motor_constants: np.ndarray) -> int:
-        rows = np.tile(self.params_nominal.to_array(), (len(motor_constants), 1))
-        rows[:, [_K1, _K2]] = motor_constants
+    def _substeps(self, bounds: tuple[float, float]) -> int:
+        """Substeps for every (K1, K2) in ``bounds``: its four corners bound the poles."""
+        lo, hi = bounds
+        corners = np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)])
+        rows = np.tile(self.params_nominal.to_array(), (len(corners), 1))
+        rows[:, _MOTOR_CONSTANTS] = corners
         return core.stable_substeps(rows, self.task.control_dt, self.task.v_max, self.hub_force)
 
-    def sample_start(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Draw (K1, K2) and the start pose (x, y, theta) of one episode from ``rng``."""
+    def set_task(self, **changes: Any) -> TrackingTask:
+        """Replace task settings that may change between episodes (validated)."""
+        fixed = sorted(set(changes) - set(self.task.EPISODE_SETTINGS))
+        if fixed:
+            raise ValueError(f"{fixed} are fixed when the env is made; settings that may "
+                             f"change between episodes: {list(self.task.EPISODE_SETTINGS)}")
+        task = self.task.replace(**changes)
+        kernels = task_kernels(task, self.hub_force)
+        if kernels is not self.kernels:
+            raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. a "
+                             "weight from 0 adds a term); make a new env instead")
+        self.task = task
+        self.settings = task.settings_array()
+        self.q = q_values(task, self.kernels.layout)
+        return task
+
+    def reset_row(self, j: int, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
+        """Start a new episode for robot j: at rest, sampled (or given) K and pose.
+
+        ``options`` must come from ``task.check_options``. The observation is computed by
+        :meth:`observe` (once for all reset rows).
+        """
         task = self.task
         motor_constants = rng.uniform(*task.motor_constant_range, size=2)
         offset = rng.uniform(-task.start_offset, task.start_offset)
         heading = rng.uniform(-task.start_heading, task.start_heading)
-        normal = (-math.sin(task.line_heading), math.cos(task.line_heading))
-        pose = np.array([
-            task.line_point[0] + offset * normal[0],
-            task.line_point[1] + offset * normal[1],
-            task.line_heading + heading,
-        ])
-        return motor_constants, pose
-
-    def reset_row(self, j: int, rng: np.random.Generator, options: dict[str, np.ndarray]) -> None:
-        """Start a new episode for robot j: at rest, sampled (or given) K and pose.
-
-        ``options`` must come from :func:`check_reset_options`. The observation is
-        computed by :meth:`observe` (once for all reset rows).
-        """
-        motor_constants, pose = self.sample_start(rng)
-        motor_constants = options.get("motor_constants", motor_constants)
-        pose = options.get("initial_pose", pose)
-        lo, hi = self.task.motor_constant_range
-        if np.any((motor_constants < lo) | (motor_constants > hi)):
-            self.n_substeps = max(self.n_substeps, self._substeps_for(motor_constants[None]))
-        self.params[j, [_K1, _K2]] = motor_constants
+        self.geometry[j] = task.new_geometry(rng, options)
+        pose = task.start_pose(self.geometry[j], offset, heading)
+        self.params[j, _MOTOR_CONSTANTS] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
-        self.states[j, :3] = pose
+        self.states[j, _POSE] = options.get("initial_pose", pose)
         self.memory[j] = 0.0
         self.reward[j] = 0.0
+        self.reward_terms[j] = 0.0
         self.status[j] = 0
         self.elapsed[j] = 0
 
     def observe(self, rows: np.ndarray) -> None:
         """Recompute errors and observations of ``rows`` (int64 indices) after resets."""
-        self._kernels.observe_rows(self.states, self.params, self.memory, self.task_array,
-                                   self.obs, self.errors, rows)
+        self.kernels.module.observe_rows(self.states, self.params, self.settings, self.q,
+                                         self.geometry, self.memory, self.obs, self.errors,
+                                         rows)
 
-    def step(self, actions: np.ndarray) -> None:
-        """Advance every robot one control period with ``actions``, float64 C-contiguous
-        (n, 2), clipped to [-1, 1]; a non-finite action raises ValueError, nothing moves."""
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
+        """Advance the ``active`` robots (bool (n,), default all) one control period with
+        ``actions``, float64 C-contiguous (n, 2), clipped to [-1, 1]; a non-finite action
+        of an active robot raises ValueError and nothing moves. Inactive rows' actions
+        are not read."""
         if actions.shape != (self.n, 2):
             raise ValueError(f"actions must have shape {(self.n, 2)}, got {actions.shape}")
-        code = self._kernels.step_batch(
-            self.states, actions, self.params, self.task_array, self.n_substeps,
-            self.memory, self.obs, self.reward, self.status, self.errors, self.elapsed,
+        code = self.kernels.module.step_batch(
+            self.states, actions, self.params, self.settings, self.q, self.geometry,
+            self.n_substeps, self.memory, self.obs, self.reward, self.reward_terms,
+            self.status, self.errors, self.elapsed,
+            self._all_active if active is None else active,
         )
         if code != 0:
-            raise ValueError(f"action must be finite (values in [-1, 1]), got {actions.tolist()}")
+            raise ValueError(f"action must be finite (values in [-1, 1]), got "
+                             f"{actions[code - 1].tolist()} for env {code - 1}")
+
+    def infos(self, rows: slice | int) -> dict[str, Any]:
+        """The info values of ``rows`` (numpy arrays, or numpy scalars for one row)."""
+        errors = self.errors[rows]
+        info = {
+            "pose": self.states[rows, _POSE].copy(),
+            "cross_track_error": errors[..., ERR_CROSS_TRACK].copy(),
+            "heading_error": errors[..., ERR_HEADING].copy(),
+            "speed": errors[..., ERR_SPEED].copy(),
+            "progress": errors[..., ERR_PROGRESS].copy(),
+            "motor_constants": self.params[rows][..., _MOTOR_CONSTANTS].copy(),
+            "termination_reason": self.status[rows].copy(),
+        }
+        terms = self.reward_terms[rows]
+        for k, name in enumerate(self.kernels.reward_names):
+            info[f"reward_{name}"] = terms[..., k].copy()
+        if isinstance(rows, (int, np.integer)):
+            info = {key: value[()] if np.ndim(value) == 0 else value
+                    for key, value in info.items()}
+        return info

@@ -1,134 +1,302 @@
-"""The line-tracking task: its settings, observation layout and reward, in one place.
+"""Tasks: what the robot is asked to do, made of named parts.
 
-Both the single env and the vector env read the task from :class:`LineTask`; the compiled
-step kernel (``envs/kernels.py``) receives it packed by :meth:`LineTask.to_array`.
+A task is a frozen dataclass of settings whose methods name its parts: the reference
+geometry (:mod:`~diffdrive_gym.envs.references`), the observation, reward and termination
+terms (:mod:`~diffdrive_gym.envs.terms`) and how episodes start. :class:`TrackingTask`
+holds what every tracking task shares (speeds, motor mismatch, start spread, limits,
+reward weights); :class:`LineTask` adds the straight line. A new task is a subclass that
+names its reference and, if it needs them, more terms (``envs/path_task.py``); a new term
+can also be added to any task without subclassing, through ``extra_observations``,
+``extra_rewards`` and ``extra_terminations``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
-from diffdrive_gym.validation import finite_number, positive_number
+from diffdrive_gym.envs import references, terms
+from diffdrive_gym.envs.slots import N_SETTINGS, SETTING_NAMES
+from diffdrive_gym.envs.terms import ObservationTerm, RewardTerm, TerminationTerm
+from diffdrive_gym.validation import finite_number, finite_vector, positive_number
 
-OBSERVATION_NAMES: tuple[str, ...] = (
-    "cross_track_error",  # e / 0.5 m, signed, positive = left of the line
-    "sin_heading_error",  # sin(theta - line heading)
-    "cos_heading_error",  # cos(theta - line heading)
-    "speed_error",  # (v - v_ref) / v_ref, v = forward speed of Cw
-    "yaw_rate",  # theta' / (1 rad/s)
-    "wheel_rate_1",  # phi1' / (v_ref / r)  (encoders)
-    "wheel_rate_2",  # phi2' / (v_ref / r)
-    "current_1",  # i1 / 100 A
-    "current_2",  # i2 / 100 A
-    "previous_action_1",  # last applied (clipped) action, in [-1, 1]
-    "previous_action_2",
-    "cross_track_integral",  # integral of e dt / 1 m s, kept by the env, |.| <= 2 m s
-)
 OBSERVATION_BOUND = 10.0
 """Every observation component is clipped to [-10, 10]; in normal driving |.| < ~2."""
-
+INTEGRAL_LIMIT = 2.0
+"""m s, anti-windup bound of the env's cross-track integral."""
 CROSS_TRACK_SCALE = 0.5  # m
 CURRENT_SCALE = 100.0  # A
 YAW_RATE_SCALE = 1.0  # rad/s
 INTEGRAL_SCALE = 1.0  # m s
-INTEGRAL_LIMIT = 2.0  # m s, anti-windup bound of the cross-track integral
-
-# Reward shape (see LineTrackingEnv's docstring for the formula).
 TRACK_LENGTH = 0.05  # m, r_track = exp(-|e| / 0.05)
 SPEED_WIDTH = 0.25  # of v_ref, r_speed = exp(-((v - v_ref) / (0.25 v_ref))^2)
-TRACK_WEIGHT = 0.7
-HEADING_WEIGHT = 0.3
-EFFORT_WEIGHT = 0.1
 
-# Reasons an episode terminates (info["termination_reason"]).
-RUNNING, OFF_LINE, HEADING, NON_FINITE = 0, 1, 2, 3
-TERMINATION_REASONS = ("", "cross_track_error", "heading_error", "non_finite_state")
+NONE, NON_FINITE_NAME = "none", "non_finite_state"
+
+
+def _pair(name: str, value: Any, check=positive_number) -> tuple[float, float]:
+    bounds = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else (value,)
+    if len(bounds) != 2:
+        raise ValueError(f"{name} must be (lo, hi), got {value!r}")
+    lo, hi = (check(name, b) for b in bounds)
+    if lo > hi:
+        raise ValueError(f"{name} must have lo <= hi, got {value!r}")
+    return lo, hi
+
+
+def _terms(name: str, value: Any, cls: type) -> tuple:
+    items = tuple(value)
+    if not all(isinstance(item, cls) for item in items):
+        raise ValueError(f"{name} must be a sequence of {cls.__name__}, got {value!r}")
+    return items
 
 
 @dataclasses.dataclass(frozen=True)
-class LineTask:
-    """What the robot is asked to do, and how episodes start and end.
+class TrackingTask:
+    """What every tracking task shares. Lengths m, angles rad, speeds m/s, voltages V.
 
     Attributes:
         control_dt: s, control period (the RK4 substeps run inside it).
         v_max: V, voltage at action +-1.
-        v_ref: m/s, target forward speed along the line.
-        line_point: m, a point (x, y) on the line.
-        line_heading: rad, direction of travel along the line (0 = +x).
+        v_ref: m/s, target forward speed.
         motor_constant_range: (lo, hi), K1 and K2 drawn independently uniform per episode.
-        start_offset: m, start across the line uniform in +-start_offset.
+        motor_constant_bounds: (lo, hi), every K1, K2 the env may be given (reset option
+            ``motor_constants``, a later ``motor_constant_range``); the RK4 substep count
+            is fixed from it when the env is made. Default: the range widened to at
+            least (0.9, 1.1).
+        start_offset: m, start across the reference uniform in +-start_offset.
         start_heading: rad, start heading error uniform in +-start_heading.
         max_cross_track: m, terminate beyond this |cross-track error|.
         max_heading_error: rad, terminate beyond this |heading error|.
+        track_weight, heading_weight: weights of the tracking and heading rewards
+            (adding up to at most 1).
+        effort_weight: the effort penalty's weight, in [0, 1].
+        action_rate_weight: the action-rate penalty's weight, in [0, 1] (0: no term).
+        extra_observations, extra_rewards, extra_terminations: more terms, appended to
+            the task's own.
     """
 
     control_dt: float = 0.05
     v_max: float = 24.0
     v_ref: float = 2.0
-    line_point: tuple[float, float] = (0.0, 0.0)
-    line_heading: float = 0.0
     motor_constant_range: tuple[float, float] = (0.95, 1.05)
+    motor_constant_bounds: tuple[float, float] | None = None
     start_offset: float = 0.5
     start_heading: float = 0.3
     max_cross_track: float = 2.0
     max_heading_error: float = math.pi / 2
+    track_weight: float = 0.7
+    heading_weight: float = 0.3
+    effort_weight: float = 0.1
+    action_rate_weight: float = 0.0
+    extra_observations: tuple[ObservationTerm, ...] = ()
+    extra_rewards: tuple[RewardTerm, ...] = ()
+    extra_terminations: tuple[TerminationTerm, ...] = ()
+
+    reference: ClassVar[references.Reference]
+    RESET_OPTIONS: ClassVar[tuple[str, ...]] = ("motor_constants", "initial_pose")
+    EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
+        "motor_constant_range", "start_offset", "start_heading", "v_ref", "max_cross_track",
+        "max_heading_error", "track_weight", "heading_weight", "effort_weight",
+        "action_rate_weight",
+    )
+    """Settings that may change between episodes (``set_attr``); the others are fixed
+    when the env is made (they decide the compiled step or the substep count)."""
 
     def __post_init__(self) -> None:
         for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error"):
-            object.__setattr__(self, name, positive_number(name, getattr(self, name)))
-        for name in ("start_offset", "start_heading"):
+            self._set(name, positive_number(name, getattr(self, name)))
+        for name in ("start_offset", "start_heading", "track_weight", "heading_weight",
+                     "effort_weight", "action_rate_weight"):
             value = finite_number(name, getattr(self, name))
             if value < 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
-            object.__setattr__(self, name, value)
-        object.__setattr__(self, "line_heading", finite_number("line_heading", self.line_heading))
-        point = tuple(self.line_point)
-        if len(point) != 2:
-            raise ValueError(f"line_point must be (x, y), got {self.line_point!r}")
-        object.__setattr__(self, "line_point", tuple(finite_number("line_point", c) for c in point))
-        bounds = tuple(self.motor_constant_range)
-        if len(bounds) != 2:
+            self._set(name, value)
+        for name in ("effort_weight", "action_rate_weight"):
+            if getattr(self, name) > 1:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
+        if self.track_weight + self.heading_weight > 1.0:
+            raise ValueError("track_weight + heading_weight must be <= 1 (the reward stays in "
+                             f"[0, 1]), got {self.track_weight} + {self.heading_weight}")
+        lo, hi = _pair("motor_constant_range", self.motor_constant_range)
+        self._set("motor_constant_range", (lo, hi))
+        if self.motor_constant_bounds is None:
+            self._set("motor_constant_bounds", (min(lo, 0.9), max(hi, 1.1)))
+        bounds = _pair("motor_constant_bounds", self.motor_constant_bounds)
+        self._set("motor_constant_bounds", bounds)
+        if lo < bounds[0] or hi > bounds[1]:
             raise ValueError(
-                f"motor_constant_range must be (lo, hi), got {self.motor_constant_range!r}"
+                f"motor_constant_range {(lo, hi)} must lie within motor_constant_bounds "
+                f"{bounds}, which fix the RK4 substeps when the env is made; make the env "
+                f"with motor_constant_bounds=({min(lo, bounds[0])}, {max(hi, bounds[1])})"
             )
-        lo, hi = (positive_number("motor_constant_range", b) for b in bounds)
-        if lo > hi:
-            raise ValueError(f"motor_constant_range must have lo <= hi, got {bounds!r}")
-        object.__setattr__(self, "motor_constant_range", (lo, hi))
         if self.start_offset >= self.max_cross_track:
-            raise ValueError(
-                f"start_offset must be < max_cross_track={self.max_cross_track}, "
-                f"got {self.start_offset!r}"
-            )
+            raise ValueError(f"start_offset must be < max_cross_track={self.max_cross_track}, "
+                             f"got {self.start_offset!r}")
         if self.start_heading >= self.max_heading_error:
+            raise ValueError(f"start_heading must be < max_heading_error="
+                             f"{self.max_heading_error}, got {self.start_heading!r}")
+        self._set("extra_observations",
+                  _terms("extra_observations", self.extra_observations, ObservationTerm))
+        self._set("extra_rewards", _terms("extra_rewards", self.extra_rewards, RewardTerm))
+        self._set("extra_terminations",
+                  _terms("extra_terminations", self.extra_terminations, TerminationTerm))
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)
+
+    def replace(self, **changes: Any) -> TrackingTask:
+        """A copy with some settings changed (validated again); unknown names raise."""
+        fields = [f.name for f in dataclasses.fields(self)]
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise ValueError(f"unknown task setting(s) {unknown}; settings: {fields}")
+        return dataclasses.replace(self, **changes)
+
+    # The parts ---------------------------------------------------------------------------
+
+    def observation_terms(self) -> tuple[ObservationTerm, ...]:
+        """The observation, one term per component, in order."""
+        return (
+            ObservationTerm("cross_track_error", terms.cross_track_error,
+                            {"scale": CROSS_TRACK_SCALE}, "e / 0.5 m", terms.scaled),
+            ObservationTerm("sin_heading_error", terms.sin_heading_error, {}, "sin psi"),
+            ObservationTerm("cos_heading_error", terms.cos_heading_error, {}, "cos psi"),
+            ObservationTerm("speed_error", terms.speed_error, {}, "(v - v_ref) / v_ref",
+                            terms.relative_speed),
+            ObservationTerm("yaw_rate", terms.yaw_rate, {"scale": YAW_RATE_SCALE},
+                            "theta' / 1 rad/s", terms.scaled),
+            ObservationTerm("wheel_rate_1", terms.wheel_rate_1, {}, "phi1' / (v_ref / r)",
+                            terms.wheel_rate),
+            ObservationTerm("wheel_rate_2", terms.wheel_rate_2, {}, "phi2' / (v_ref / r)",
+                            terms.wheel_rate),
+            ObservationTerm("current_1", terms.current_1, {"scale": CURRENT_SCALE},
+                            "i1 / 100 A", terms.scaled),
+            ObservationTerm("current_2", terms.current_2, {"scale": CURRENT_SCALE},
+                            "i2 / 100 A", terms.scaled),
+            ObservationTerm("previous_action_1", terms.previous_action_1, {}, "a1 (last step)",
+                            terms.unscaled),
+            ObservationTerm("previous_action_2", terms.previous_action_2, {}, "a2 (last step)",
+                            terms.unscaled),
+            ObservationTerm("cross_track_integral", terms.cross_track_integral,
+                            {"scale": INTEGRAL_SCALE}, "int e dt / 1 m s, within +-2 m s",
+                            terms.scaled),
+            *self.extra_observations,
+        )
+
+    def reward_terms(self) -> tuple[RewardTerm, ...]:
+        """The reward's factors and summands (see :mod:`diffdrive_gym.envs.terms`)."""
+        parts = [
+            RewardTerm("speed", terms.speed_gate, 1.0, "gate", {"width": SPEED_WIDTH}),
+            RewardTerm("track", terms.track_reward, self.track_weight, "sum",
+                       {"length": TRACK_LENGTH}),
+            RewardTerm("heading", terms.heading_reward, self.heading_weight, "sum"),
+            RewardTerm("effort", terms.effort_penalty, self.effort_weight, "penalty"),
+        ]
+        if self.action_rate_weight > 0:
+            parts.append(RewardTerm("action_rate", terms.action_rate_penalty,
+                                    self.action_rate_weight, "penalty"))
+        return (*parts, *self.extra_rewards)
+
+    def termination_terms(self) -> tuple[TerminationTerm, ...]:
+        """Reasons to end an episode early, in order of precedence."""
+        return (
+            TerminationTerm("cross_track_error", terms.off_track,
+                            {"limit": self.max_cross_track}),
+            TerminationTerm("heading_error", terms.heading_off,
+                            {"limit": self.max_heading_error}),
+            *self.extra_terminations,
+        )
+
+    def observation_names(self) -> tuple[str, ...]:
+        return tuple(term.name for term in self.observation_terms())
+
+    def termination_reasons(self) -> tuple[str, ...]:
+        """Names of ``info["termination_reason"]`` codes: 0 none, then the terms, then
+        a non-finite state."""
+        return (NONE, *(term.name for term in self.termination_terms()), NON_FINITE_NAME)
+
+    def settings_array(self) -> np.ndarray:
+        """The ``settings`` row of the compiled step, (N_SETTINGS,) float64."""
+        values = {"control_dt": self.control_dt, "v_max": self.v_max, "v_ref": self.v_ref,
+                  "observation_bound": OBSERVATION_BOUND, "integral_limit": INTEGRAL_LIMIT}
+        row = np.array([values[name] for name in SETTING_NAMES])
+        assert row.shape == (N_SETTINGS,)
+        return row
+
+    # Episodes ----------------------------------------------------------------------------
+
+    def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
+        """Validated reset options (ValueError naming the option and its rule)."""
+        if options is None:
+            return {}
+        if not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict, got {type(options).__name__}")
+        unknown = sorted(map(str, set(options) - set(self.RESET_OPTIONS)))
+        if unknown:
             raise ValueError(
-                f"start_heading must be < max_heading_error={self.max_heading_error}, "
-                f"got {self.start_heading!r}"
-            )
+                f"unknown reset option(s) {unknown}; allowed: {list(self.RESET_OPTIONS)}")
+        checked: dict[str, Any] = {}
+        if "motor_constants" in options:
+            k = finite_vector("options['motor_constants']", options["motor_constants"], 2)
+            lo, hi = self.motor_constant_bounds
+            if np.any((k < lo) | (k > hi)):
+                raise ValueError(
+                    f"options['motor_constants'] must lie in motor_constant_bounds {(lo, hi)} "
+                    f"(N m/A), got {options['motor_constants']!r}; make the env with "
+                    f"motor_constant_bounds=({min(lo, *k)}, {max(hi, *k)}) to allow it"
+                )
+            checked["motor_constants"] = k
+        if "initial_pose" in options:
+            checked["initial_pose"] = finite_vector("options['initial_pose']",
+                                                    options["initial_pose"], 3)
+        return checked
 
-    def to_array(self) -> np.ndarray:
-        """Everything the step kernel needs, float64, in ``TASK_ARRAY_FIELDS`` order."""
-        values = {
-            "control_dt": self.control_dt, "v_max": self.v_max, "v_ref": self.v_ref,
-            "line_x": self.line_point[0], "line_y": self.line_point[1],
-            "line_heading": self.line_heading, "max_cross_track": self.max_cross_track,
-            "max_heading_error": self.max_heading_error, "integral_limit": INTEGRAL_LIMIT,
-            "cross_track_scale": CROSS_TRACK_SCALE, "current_scale": CURRENT_SCALE,
-            "yaw_rate_scale": YAW_RATE_SCALE, "integral_scale": INTEGRAL_SCALE,
-            "observation_bound": OBSERVATION_BOUND, "track_length": TRACK_LENGTH,
-            "speed_width": SPEED_WIDTH, "track_weight": TRACK_WEIGHT,
-            "heading_weight": HEADING_WEIGHT, "effort_weight": EFFORT_WEIGHT,
-        }
-        return np.array([values[name] for name in TASK_ARRAY_FIELDS], dtype=np.float64)
+    def new_geometry(self, rng: np.random.Generator, options: Mapping[str, Any]) -> np.ndarray:
+        """This episode's reference geometry row (may draw from ``rng``)."""
+        raise NotImplementedError
+
+    def start_pose(self, geometry: np.ndarray, offset: float, heading: float) -> np.ndarray:
+        """(x, y, theta) ``offset`` m left of the reference's start, ``heading`` rad off."""
+        raise NotImplementedError
+
+    def drawing(self, geometry: np.ndarray) -> dict[str, Any]:
+        """The renderer's keywords that draw the reference."""
+        raise NotImplementedError
 
 
-TASK_ARRAY_FIELDS: tuple[str, ...] = (
-    "control_dt", "v_max", "v_ref", "line_x", "line_y", "line_heading", "max_cross_track",
-    "max_heading_error", "integral_limit", "cross_track_scale", "current_scale",
-    "yaw_rate_scale", "integral_scale", "observation_bound", "track_length", "speed_width",
-    "track_weight", "heading_weight", "effort_weight",
-)
-"""The step kernel reads task[k] for field k of this tuple (``envs/kernels.py``)."""
+@dataclasses.dataclass(frozen=True)
+class LineTask(TrackingTask):
+    """Follow the straight line through ``line_point`` (m) along ``line_heading`` (rad,
+    0 = +x), driving in its direction; see :class:`TrackingTask` for the rest."""
+
+    line_point: tuple[float, float] = (0.0, 0.0)
+    line_heading: float = 0.0
+
+    reference: ClassVar[references.Reference] = references.LINE
+    EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
+        *TrackingTask.EPISODE_SETTINGS, "line_point", "line_heading")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._set("line_heading", finite_number("line_heading", self.line_heading))
+        self._set("line_point", tuple(finite_vector("line_point", self.line_point, 2)))
+
+    def new_geometry(self, rng: np.random.Generator, options: Mapping[str, Any]) -> np.ndarray:
+        return references.line_geometry(self.line_point, self.line_heading)
+
+    def start_pose(self, geometry: np.ndarray, offset: float, heading: float) -> np.ndarray:
+        return references.line_start_pose(geometry, offset, heading)
+
+    def drawing(self, geometry: np.ndarray) -> dict[str, Any]:
+        return references.line_drawing(geometry)
+
+
+OBSERVATION_NAMES: tuple[str, ...] = LineTask().observation_names()
+"""The line task's observation, component by component."""
+TERMINATION_REASONS: tuple[str, ...] = LineTask().termination_reasons()
+"""The line task's ``info["termination_reason"]`` codes, by name."""

@@ -1,0 +1,39 @@
+"""Named slots of the per-robot arrays that the env's compiled step reads and writes.
+
+Every task shares this layout, so a term written for one task works in another:
+
+- ``settings`` (N_SETTINGS,) float64, one row for the whole env: ``SET_*``.
+- ``errors`` (n, N_ERRORS) float64, what the reference geometry says about each robot
+  after each step: ``ERR_*`` (cross-track error m, left of the reference > 0; heading
+  error rad in [-pi, pi); forward speed m/s; progress m along the reference; the
+  reference's curvature 1/m at the robot and at ``N_PREVIEW`` distances ahead).
+- ``memory`` (n, N_MEMORY) float64, what the env keeps between steps: ``MEM_*`` (the
+  cross-track integral m s, the previous applied actions, the reference's search index).
+
+:mod:`diffdrive_gym.codegen` emits these names into the generated module
+(``SLOT_CONSTANTS``); kernels import them from here.
+"""
+
+SET_CONTROL_DT, SET_V_MAX, SET_V_REF, SET_OBSERVATION_BOUND, SET_INTEGRAL_LIMIT = range(5)
+N_SETTINGS = 5
+SETTING_NAMES = ("control_dt", "v_max", "v_ref", "observation_bound", "integral_limit")
+
+N_PREVIEW = 3
+(ERR_CROSS_TRACK, ERR_HEADING, ERR_SPEED, ERR_PROGRESS, ERR_CURVATURE,
+ ERR_PREVIEW_0, ERR_PREVIEW_1, ERR_PREVIEW_2) = range(5 + N_PREVIEW)
+N_ERRORS = 5 + N_PREVIEW
+
+MEM_INTEGRAL, MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2, MEM_REFERENCE_INDEX = range(4)
+N_MEMORY = 4
+
+ACT_1, ACT_2 = range(2)
+"""The two components of an action row (motor 1, motor 2)."""
+
+STATUS_RUNNING = 0
+"""Status 0: the episode goes on; k >= 1: the task's k-th termination term fired."""
+
+SLOT_CONSTANTS: dict[str, int] = {
+    name: value for name, value in globals().items()
+    if name.isupper() and isinstance(value, int) and name.split("_")[0] in
+    ("SET", "ERR", "MEM", "N", "STATUS", "ACT")
+}

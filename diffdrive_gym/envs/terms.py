@@ -1,0 +1,278 @@
+"""A task's named parts: observation, reward and termination terms.
+
+Each term is one small ``@kernel`` function with a name, a docstring that states its
+unit, and its own settings (``params``, passed to the function after the fixed
+arguments, in order). Every term function has the signature
+
+    term(s, p, settings, errors, memory, action, *params) -> float
+
+with s (9,) the robot's state, p (11,) its parameters (``layout`` order), ``settings``
+(N_SETTINGS,), ``errors`` (N_ERRORS,) and ``memory`` (N_MEMORY,) as in
+:mod:`diffdrive_gym.envs.slots`, and ``action`` (2,) the action applied in this step
+(clipped to [-1, 1]; zeros at reset). ``memory`` still holds the previous step's action
+while rewards and terminations are computed; observations see it updated.
+
+:mod:`diffdrive_gym.envs.assemble` compiles the terms of a task into one batched step:
+
+- observation k = clip(term_k(...), +-observation_bound), float32;
+- reward = prod(gates) * sum(w_i sum_i) * prod(1 - w_j penalty_j), every term value in
+  [0, 1], sum weights adding up to at most 1 and penalty weights in [0, 1], so the
+  reward lies in [0, 1] (never negative: ending an episode early never pays);
+- status = the number (from 1) of the first termination term that returns True.
+
+The names, units and decoders of the terms are the single definition behind the
+observation layout, ``info`` keys, the MDP docstrings and the agents' decoding.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from diffdrive_gym.codegen import kernel
+from diffdrive_gym.envs.slots import (
+    ACT_1,
+    ACT_2,
+    ERR_CROSS_TRACK,
+    ERR_HEADING,
+    ERR_SPEED,
+    MEM_INTEGRAL,
+    MEM_PREVIOUS_ACTION_1,
+    MEM_PREVIOUS_ACTION_2,
+    SET_V_REF,
+)
+from diffdrive_gym.layout import P_R, P_W, S_I1, S_I2, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.validation import finite_number
+
+Decoder = Callable[[float, Mapping[str, float], float, float], float]
+"""decode(value, params, v_ref, wheel_radius) -> the quantity in SI units."""
+
+REWARD_KINDS = ("gate", "sum", "penalty")
+
+
+def _check_term(term: Any) -> None:
+    if not (isinstance(term.name, str) and term.name.isidentifier()):
+        raise ValueError(f"a term's name must be an identifier, got {term.name!r}")
+    if not hasattr(term.function, "__kernel_signature__"):
+        raise ValueError(f"term {term.name!r}: function must be marked with @kernel")
+    params = {key: finite_number(f"{term.name}.params[{key!r}]", value)
+              for key, value in dict(term.params).items()}
+    object.__setattr__(term, "params", params)
+
+
+@dataclasses.dataclass(frozen=True)
+class ObservationTerm:
+    """One observation component.
+
+    Attributes:
+        name: the component's name (``observation_names``), an identifier.
+        function: ``@kernel`` term function returning the scaled value.
+        params: the function's own settings, by name, in argument order.
+        unit: what the value means, for the MDP table (e.g. "e / 0.5 m").
+        decode: the inverse of the scaling, ``decode(value, params, v_ref, r)`` -> SI.
+    """
+
+    name: str
+    function: Callable
+    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    unit: str = "-"
+    decode: Decoder | None = None
+
+    def __post_init__(self) -> None:
+        _check_term(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardTerm:
+    """One factor or summand of the reward (see the module docstring).
+
+    Attributes:
+        name: the term's name (``info["reward_<name>"]`` holds its value), an identifier.
+        function: ``@kernel`` term function returning a value in [0, 1].
+        weight: for "sum" terms the summand's weight, for "penalty" terms w in
+            (1 - w value); "gate" terms multiply the reward and take weight 1.
+        kind: "gate", "sum" or "penalty".
+        params: the function's own settings, by name, in argument order.
+    """
+
+    name: str
+    function: Callable
+    weight: float = 1.0
+    kind: str = "sum"
+    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _check_term(self)
+        if self.kind not in REWARD_KINDS:
+            raise ValueError(f"reward term {self.name!r}: kind must be one of {REWARD_KINDS}, "
+                             f"got {self.kind!r}")
+        weight = finite_number(f"{self.name}.weight", self.weight)
+        if not 0.0 <= weight <= 1.0 or (self.kind == "gate" and weight != 1.0):
+            raise ValueError(f"reward term {self.name!r}: weight must be in [0, 1] (1 for a "
+                             f"gate), got {self.weight!r}")
+        object.__setattr__(self, "weight", weight)
+
+
+@dataclasses.dataclass(frozen=True)
+class TerminationTerm:
+    """One reason to end an episode: the function returns True to terminate.
+
+    Attributes:
+        name: the reason's name (``termination_reasons``), an identifier.
+        function: ``@kernel`` term function returning a bool.
+        params: the function's own settings, by name, in argument order.
+    """
+
+    name: str
+    function: Callable
+    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _check_term(self)
+
+
+def scaled(value: float, params: Mapping[str, float], v_ref: float, r: float) -> float:
+    """Decoder of a term ``quantity / scale``."""
+    return value * params["scale"]
+
+
+def unscaled(value: float, params: Mapping[str, float], v_ref: float, r: float) -> float:
+    """Decoder of a term that is the quantity itself."""
+    return value
+
+
+def relative_speed(value: float, params: Mapping[str, float], v_ref: float, r: float) -> float:
+    """Decoder of ``(v - v_ref) / v_ref``: v in m/s."""
+    return (1.0 + value) * v_ref
+
+
+def wheel_rate(value: float, params: Mapping[str, float], v_ref: float, r: float) -> float:
+    """Decoder of ``phi' / (v_ref / r)``: phi' in rad/s."""
+    return value * (v_ref / r)
+
+
+# Observation terms ---------------------------------------------------------------------
+
+@kernel()
+def cross_track_error(s, p, settings, errors, memory, action, scale):
+    """Cross-track error e / scale (m / m), left of the reference > 0."""
+    return errors[ERR_CROSS_TRACK] / scale
+
+
+@kernel()
+def sin_heading_error(s, p, settings, errors, memory, action):
+    """sin(psi), psi = heading - reference heading (rad)."""
+    return math.sin(errors[ERR_HEADING])
+
+
+@kernel()
+def cos_heading_error(s, p, settings, errors, memory, action):
+    """cos(psi)."""
+    return math.cos(errors[ERR_HEADING])
+
+
+@kernel()
+def speed_error(s, p, settings, errors, memory, action):
+    """(v - v_ref) / v_ref, v the forward speed of the wheel-base centre (m/s)."""
+    v_ref = settings[SET_V_REF]
+    return (errors[ERR_SPEED] - v_ref) / v_ref
+
+
+@kernel()
+def yaw_rate(s, p, settings, errors, memory, action, scale):
+    """theta' / scale (rad/s / rad/s), from the wheel rates: r (phi1' - phi2') / 2w."""
+    rate = p[P_R] / (2.0 * p[P_W]) * (s[S_PHI1_DOT] - s[S_PHI2_DOT])
+    return rate / scale
+
+
+@kernel()
+def wheel_rate_1(s, p, settings, errors, memory, action):
+    """phi1' / (v_ref / r) (encoder of wheel 1)."""
+    return s[S_PHI1_DOT] / (settings[SET_V_REF] / p[P_R])
+
+
+@kernel()
+def wheel_rate_2(s, p, settings, errors, memory, action):
+    """phi2' / (v_ref / r) (encoder of wheel 2)."""
+    return s[S_PHI2_DOT] / (settings[SET_V_REF] / p[P_R])
+
+
+@kernel()
+def current_1(s, p, settings, errors, memory, action, scale):
+    """i1 / scale (A / A), motor 1 current."""
+    return s[S_I1] / scale
+
+
+@kernel()
+def current_2(s, p, settings, errors, memory, action, scale):
+    """i2 / scale (A / A), motor 2 current."""
+    return s[S_I2] / scale
+
+
+@kernel()
+def previous_action_1(s, p, settings, errors, memory, action):
+    """The action applied to motor 1 in the last step, in [-1, 1]."""
+    return memory[MEM_PREVIOUS_ACTION_1]
+
+
+@kernel()
+def previous_action_2(s, p, settings, errors, memory, action):
+    """The action applied to motor 2 in the last step, in [-1, 1]."""
+    return memory[MEM_PREVIOUS_ACTION_2]
+
+
+@kernel()
+def cross_track_integral(s, p, settings, errors, memory, action, scale):
+    """The env's integral of e dt / scale (m s / m s), anti-windup at +-integral_limit."""
+    return memory[MEM_INTEGRAL] / scale
+
+
+# Reward terms ----------------------------------------------------------------------------
+
+@kernel()
+def speed_gate(s, p, settings, errors, memory, action, width):
+    """exp(-((v - v_ref) / (width v_ref))^2): about 1 at v_ref, exp(-16) parked (width 0.25)."""
+    v_ref = settings[SET_V_REF]
+    relative = (errors[ERR_SPEED] - v_ref) / (width * v_ref)
+    return math.exp(-relative * relative)
+
+
+@kernel()
+def track_reward(s, p, settings, errors, memory, action, length):
+    """exp(-abs(e) / length), e the cross-track error (m), length m"""
+    return math.exp(-abs(errors[ERR_CROSS_TRACK]) / length)
+
+
+@kernel()
+def heading_reward(s, p, settings, errors, memory, action):
+    """(1 + cos psi) / 2, psi the heading error."""
+    return 0.5 * (1.0 + math.cos(errors[ERR_HEADING]))
+
+
+@kernel()
+def effort_penalty(s, p, settings, errors, memory, action):
+    """(a1^2 + a2^2) / 2, in [0, 1]: the electrical effort of the applied action."""
+    return 0.5 * (action[ACT_1] * action[ACT_1] + action[ACT_2] * action[ACT_2])
+
+
+@kernel()
+def action_rate_penalty(s, p, settings, errors, memory, action):
+    """(|a1 - a1_prev| + |a2 - a2_prev|) / 4, in [0, 1]: how much the action changed."""
+    return 0.25 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
+                   + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
+
+
+# Termination terms ---------------------------------------------------------------------
+
+@kernel()
+def off_track(s, p, settings, errors, memory, action, limit):
+    """abs(e) > limit (m)"""
+    return abs(errors[ERR_CROSS_TRACK]) > limit
+
+
+@kernel()
+def heading_off(s, p, settings, errors, memory, action, limit):
+    """abs(psi) > limit (rad)"""
+    return abs(errors[ERR_HEADING]) > limit
