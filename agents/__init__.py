@@ -1,15 +1,20 @@
-"""Controllers for ``DiffDriveLine-v0`` behind one interface.
+"""Controllers for the diffdrive-gym tasks behind one interface.
 
+>>> import gymnasium as gym, diffdrive_gym
 >>> from agents import make_agent
->>> agent = make_agent("pid")            # also "open_loop", "lqr", "ppo"
+>>> env = gym.make("DiffDriveLine-v0")
+>>> agent = make_agent("pid", env=env)   # also "open_loop", "lqr", "ppo"
+>>> obs, info = env.reset(seed=0)
 >>> agent.reset()                        # after env.reset()
->>> action = agent.act(obs)              # doctest: +SKIP
+>>> action = agent.act(obs)
 
-Every agent takes the single env's observation (12 float32) and returns float32 (2,)
-in [-1, 1]. Constructor keywords describe the env it runs in (defaults are the env's):
-``v_ref`` (2.0 m/s), ``v_max`` (24 V), ``control_dt`` (0.05 s), ``params`` (the nominal
-RobotParams, K1 = K2 = 1), ``hub_force`` ("wheel"); "pid" also takes ``gains``, "lqr"
-``weights``. Importing this package never imports torch: "ppo" is imported on demand.
+Every agent is built from the env it runs in (``env=``: single env, vector env, SB3
+adapter or any wrapper), reading the task, the nominal robot and the hub-force law from
+it; without an env it assumes the default ``DiffDriveLine-v0`` (whose ``v_ref``,
+``v_max``, ``control_dt``, ``params`` and ``hub_force`` may then be given). Each takes
+the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also takes
+``gains``, "lqr" ``weights`` and ``integral_band``, "ppo" ``model_path`` and
+``stats_path``. Importing this package never imports torch: "ppo" is imported on demand.
 """
 
 from __future__ import annotations
@@ -38,20 +43,22 @@ def agent_class(name: str) -> type:
     return getattr(importlib.import_module(module), cls)
 
 
-def make_agent(name: str, **kwargs: Any) -> Agent:
-    """A new agent by name: "open_loop", "pid", "lqr" or "ppo" (keywords: see module doc).
+def _keywords(function: Any) -> list[str]:
+    return [p.name for p in inspect.signature(function).parameters.values()
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"]
+
+
+def make_agent(name: str, env: Any = None, **kwargs: Any) -> Agent:
+    """A new agent by name, built from ``env`` (keywords: see the module docstring).
 
     Unknown names or keywords raise ValueError listing what is allowed.
     """
     cls = agent_class(name)
-    allowed = [p.name for p in inspect.signature(cls).parameters.values()
-               if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
-    has_var_keywords = any(p.kind is p.VAR_KEYWORD
-                           for p in inspect.signature(cls).parameters.values())
+    allowed = sorted({*_keywords(cls), *_keywords(Agent.__init__)} - {"env"})
     unknown = sorted(set(kwargs) - set(allowed))
-    if unknown and not has_var_keywords:
+    if unknown:
         raise ValueError(f"agent {name!r} got unknown keyword(s) {unknown}; allowed: {allowed}")
-    return cls(**kwargs)
+    return cls(env, **kwargs)
 
 
 __all__ = ["AGENT_NAMES", "Agent", "agent_class", "make_agent"]

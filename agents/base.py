@@ -1,9 +1,12 @@
 """What every agent shares: the env it runs in, decoding observations, encoding actions.
 
-An agent sees only the single env's observation (12 float32, ``OBSERVATION_NAMES``
-order) and returns the action (2 float32 in [-1, 1], the voltages as fractions of
-``v_max``). It knows the env's settings and the *nominal* robot (``params``, K1 = K2 = 1
-by default), never the episode's true motor constants.
+An agent is built from the env it will run in (``make_agent(name, env=env)``: a single
+env, a vector env, an SB3 adapter or any wrapper around one): it reads the task (its
+speed, limits and observation layout), ``v_max``, ``control_dt``, the *nominal* robot
+(``params``, K1 = K2 = 1 by default) and the hub-force law from it, never the episode's
+true motor constants. Without an env it assumes the default ``DiffDriveLine-v0``. It
+sees only the single env's observation (float32, ``env.observation_names`` order) and
+returns the action (2 float32 in [-1, 1], the voltages as fractions of ``v_max``).
 """
 
 from __future__ import annotations
@@ -15,44 +18,69 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.envs.task import (
-    CROSS_TRACK_SCALE,
-    CURRENT_SCALE,
-    INTEGRAL_SCALE,
-    OBSERVATION_NAMES,
-    YAW_RATE_SCALE,
-)
+from diffdrive_gym.envs.task import LineTask, TrackingTask
 from diffdrive_gym.layout import check_hub_force
 from diffdrive_gym.params import RobotParams
 from diffdrive_gym.validation import positive_number
 
-N_OBSERVATIONS = len(OBSERVATION_NAMES)
-_INDEX = {name: k for k, name in enumerate(OBSERVATION_NAMES)}
+
+def unwrap_env(env: Any) -> Any:
+    """The diffdrive-gym env inside ``env`` (Gymnasium wrappers, vector envs, the SB3
+    adapter), or ValueError if there is none."""
+    from diffdrive_gym.envs.base import TaskEnvMixin
+
+    inner = getattr(env, "venv", None)  # the SB3 adapter
+    for candidate in (env, getattr(env, "unwrapped", None), inner,
+                      getattr(inner, "unwrapped", None)):
+        if isinstance(candidate, TaskEnvMixin):
+            return candidate
+    raise ValueError(f"env must be a diffdrive-gym env (or a wrapper of one), got {env!r}")
 
 
 @dataclasses.dataclass(frozen=True)
 class EnvSettings:
-    """The env an agent runs in (the env's constructor defaults).
+    """The env an agent runs in.
 
     Attributes:
-        v_ref: m/s, target forward speed.
-        v_max: V, voltage at action +-1.
-        control_dt: s, control period.
+        task: the task (speeds, limits, observation terms); default ``LineTask()``.
         params: the nominal robot (K1 = K2 = 1 unless told otherwise).
         hub_force: "wheel" or "seed".
     """
 
-    v_ref: float = 2.0
-    v_max: float = 24.0
-    control_dt: float = 0.05
+    task: TrackingTask = dataclasses.field(default_factory=LineTask)
     params: RobotParams = dataclasses.field(default_factory=RobotParams)
     hub_force: str = "wheel"
 
     def __post_init__(self) -> None:
-        for name in ("v_ref", "v_max", "control_dt"):
-            object.__setattr__(self, name, positive_number(name, getattr(self, name)))
+        if not isinstance(self.task, TrackingTask):
+            raise ValueError(f"task must be a TrackingTask, got {self.task!r}")
         object.__setattr__(self, "params", RobotParams.coerce(self.params))
         check_hub_force(self.hub_force)
+
+    @classmethod
+    def from_env(cls, env: Any) -> EnvSettings:
+        """The settings of a diffdrive-gym env (or any wrapper around one)."""
+        inner = unwrap_env(env)
+        return cls(inner.task, inner.params, inner.hub_force)
+
+    @property
+    def v_ref(self) -> float:
+        """m/s, the task's target forward speed."""
+        return self.task.v_ref
+
+    @property
+    def v_max(self) -> float:
+        """V, the voltage at action +-1."""
+        return self.task.v_max
+
+    @property
+    def control_dt(self) -> float:
+        """s, the control period."""
+        return self.task.control_dt
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        return self.task.observation_names()
 
     @property
     def wheel_rate(self) -> float:
@@ -65,7 +93,7 @@ class Measurement:
     """An observation decoded into SI units.
 
     Attributes:
-        cross_track_error: m, left of the line > 0.
+        cross_track_error: m, left of the reference > 0.
         heading_error: rad, in (-pi, pi].
         speed: m/s, forward speed of the wheel-base centre.
         yaw_rate: rad/s.
@@ -73,6 +101,7 @@ class Measurement:
         currents: (2,) A, i1, i2.
         previous_action: (2,) the last applied action, in [-1, 1].
         cross_track_integral: m s, the env's integral of the cross-track error.
+        values: every observation component decoded, by name (the task's terms).
     """
 
     cross_track_error: float
@@ -83,37 +112,44 @@ class Measurement:
     currents: np.ndarray
     previous_action: np.ndarray
     cross_track_integral: float
+    values: dict[str, float]
 
 
-def check_observation(obs: Any) -> np.ndarray:
-    """``obs`` as float64 (12,), or ValueError if it has another shape or is not finite."""
+def check_observation(obs: Any, n_observations: int) -> np.ndarray:
+    """``obs`` as float64 (n_observations,), or ValueError for another shape or non-finite."""
     try:
         array = np.asarray(obs, dtype=np.float64)
     except (TypeError, ValueError):
-        array = np.full(N_OBSERVATIONS + 1, np.nan)
-    if array.shape != (N_OBSERVATIONS,) or not np.all(np.isfinite(array)):
+        array = np.full(n_observations + 1, np.nan)
+    if array.shape != (n_observations,) or not np.all(np.isfinite(array)):
         raise ValueError(
-            f"obs must be the single env's observation, {N_OBSERVATIONS} finite numbers, "
+            f"obs must be the single env's observation, {n_observations} finite numbers, "
             f"got {obs!r}"
         )
     return array
 
 
 def decode(obs: Any, settings: EnvSettings) -> Measurement:
-    """Undo the env's observation scaling (``diffdrive_gym.envs.task``)."""
-    o = check_observation(obs)
-    rate_scale = settings.wheel_rate
-    pair = [_INDEX["wheel_rate_1"], _INDEX["wheel_rate_2"]]
+    """Undo the env's observation scaling, term by term (each term's ``decode``)."""
+    terms = settings.task.observation_terms()
+    o = check_observation(obs, len(terms))
+    values = {}
+    for k, term in enumerate(terms):
+        if term.decode is not None:
+            values[term.name] = term.decode(o[k], term.params, settings.v_ref,
+                                            settings.params.r)
+    index = {term.name: k for k, term in enumerate(terms)}
     return Measurement(
-        cross_track_error=o[_INDEX["cross_track_error"]] * CROSS_TRACK_SCALE,
-        heading_error=math.atan2(o[_INDEX["sin_heading_error"]],
-                                 o[_INDEX["cos_heading_error"]]),
-        speed=(1.0 + o[_INDEX["speed_error"]]) * settings.v_ref,
-        yaw_rate=o[_INDEX["yaw_rate"]] * YAW_RATE_SCALE,
-        wheel_rates=o[pair] * rate_scale,
-        currents=o[[_INDEX["current_1"], _INDEX["current_2"]]] * CURRENT_SCALE,
-        previous_action=o[[_INDEX["previous_action_1"], _INDEX["previous_action_2"]]],
-        cross_track_integral=o[_INDEX["cross_track_integral"]] * INTEGRAL_SCALE,
+        cross_track_error=values["cross_track_error"],
+        heading_error=math.atan2(o[index["sin_heading_error"]],
+                                 o[index["cos_heading_error"]]),
+        speed=values["speed_error"],
+        yaw_rate=values["yaw_rate"],
+        wheel_rates=np.array([values["wheel_rate_1"], values["wheel_rate_2"]]),
+        currents=np.array([values["current_1"], values["current_2"]]),
+        previous_action=np.array([values["previous_action_1"], values["previous_action_2"]]),
+        cross_track_integral=values["cross_track_integral"],
+        values=values,
     )
 
 
@@ -148,25 +184,43 @@ class Integrator:
 
 
 class Agent(abc.ABC):
-    """A controller for ``DiffDriveLine-v0``: ``reset()`` per episode, ``act(obs)`` per step.
+    """A controller for a diffdrive-gym task: ``reset()`` per episode, ``act(obs)`` per step.
 
-    Constructor keywords describe the env (defaults are the env's): ``v_ref`` m/s,
-    ``v_max`` V, ``control_dt`` s, ``params`` (nominal RobotParams or dict of its fields),
-    ``hub_force`` ("wheel" or "seed").
+    Args:
+        env: the env the agent will run in (single, vector, SB3 adapter, or a wrapper):
+            its task, nominal robot and hub-force law. Default: ``DiffDriveLine-v0``.
+        v_ref, v_max, control_dt, params, hub_force: without an env, the settings of the
+            default line env to change (m/s, V, s, RobotParams or dict, "wheel"/"seed");
+            with an env they must not be given (the env's are used).
     """
 
     name: str = "agent"
 
     def __init__(
         self,
-        v_ref: float = 2.0,
-        v_max: float = 24.0,
-        control_dt: float = 0.05,
+        env: Any = None,
+        *,
+        v_ref: float | None = None,
+        v_max: float | None = None,
+        control_dt: float | None = None,
         params: RobotParams | dict | None = None,
-        hub_force: str = "wheel",
+        hub_force: str | None = None,
     ) -> None:
-        self.settings = EnvSettings(v_ref, v_max, control_dt, RobotParams.coerce(params),
-                                    hub_force)
+        overrides = {k: v for k, v in (("v_ref", v_ref), ("v_max", v_max),
+                                       ("control_dt", control_dt)) if v is not None}
+        if env is not None:
+            given = sorted([*overrides, *(["params"] if params is not None else []),
+                            *(["hub_force"] if hub_force is not None else [])])
+            if given:
+                raise ValueError(f"{given} come from the env; pass either env or settings")
+            self.settings = EnvSettings.from_env(env)
+        else:
+            self.settings = EnvSettings(LineTask().replace(**overrides),
+                                        RobotParams.coerce(params), hub_force or "wheel")
+
+    @property
+    def n_observations(self) -> int:
+        return len(self.settings.observation_names)
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -174,7 +228,7 @@ class Agent(abc.ABC):
 
     @abc.abstractmethod
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """The action for the single env's observation ``obs`` (12,): float32 (2,) in [-1, 1]."""
+        """The action for the single env's observation ``obs``: float32 (2,) in [-1, 1]."""
 
     def feedforward_volts(self, wheel_rates: np.ndarray) -> np.ndarray:
         """V (2,), the steady-state voltages V_i = K_i phi_i' of the nominal motors.

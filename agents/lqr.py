@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -17,7 +18,6 @@ from agents.base import (
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.layout import STATE_NAMES
 from diffdrive_gym.linearize import LinearModel, linearize
-from diffdrive_gym.params import RobotParams
 from diffdrive_gym.validation import check_fields, coerce_dataclass, positive_number
 
 ERROR_STATES: tuple[str, ...] = ("y", "theta", "phi1_dot", "phi2_dot", "i1", "i2")
@@ -195,17 +195,9 @@ class LQRAgent(Agent):
     SPEED_INTEGRAL_LIMIT = 0.2
     """m, bound of the speed integrator (the start from rest winds it up)."""
 
-    def __init__(
-        self,
-        v_ref: float = 2.0,
-        v_max: float = 24.0,
-        control_dt: float = 0.05,
-        params: RobotParams | dict | None = None,
-        hub_force: str = "wheel",
-        weights: LQRWeights | dict | None = None,
-        integral_band: float = 0.1,
-    ) -> None:
-        super().__init__(v_ref, v_max, control_dt, params, hub_force)
+    def __init__(self, env: Any = None, *, weights: LQRWeights | dict | None = None,
+                 integral_band: float = 0.1, **settings: Any) -> None:
+        super().__init__(env, **settings)
         self.weights = weights = coerce_dataclass(LQRWeights, weights, "weights")
         self.design = design(self.settings, weights)
         dt = self.settings.control_dt

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from agents.base import Agent, check_observation
-from diffdrive_gym.params import RobotParams
 
 
 class OpenLoopAgent(Agent):
@@ -20,15 +21,8 @@ class OpenLoopAgent(Agent):
 
     name = "open_loop"
 
-    def __init__(
-        self,
-        v_ref: float = 2.0,
-        v_max: float = 24.0,
-        control_dt: float = 0.05,
-        params: RobotParams | dict | None = None,
-        hub_force: str = "wheel",
-    ) -> None:
-        super().__init__(v_ref, v_max, control_dt, params, hub_force)
+    def __init__(self, env: Any = None, **settings: Any) -> None:
+        super().__init__(env, **settings)
         rates = np.full(2, self.settings.wheel_rate)
         self._action = self.to_action(self.feedforward_volts(rates))
 
@@ -36,5 +30,5 @@ class OpenLoopAgent(Agent):
         """Nothing to forget."""
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        check_observation(obs)
+        check_observation(obs, self.n_observations)
         return self._action.copy()

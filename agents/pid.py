@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
 from agents.base import Agent, Integrator, decode
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
-from diffdrive_gym.params import RobotParams
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
 
@@ -84,16 +84,9 @@ class PIDAgent(Agent):
 
     name = "pid"
 
-    def __init__(
-        self,
-        v_ref: float = 2.0,
-        v_max: float = 24.0,
-        control_dt: float = 0.05,
-        params: RobotParams | dict | None = None,
-        hub_force: str = "wheel",
-        gains: PIDGains | dict | None = None,
-    ) -> None:
-        super().__init__(v_ref, v_max, control_dt, params, hub_force)
+    def __init__(self, env: Any = None, *, gains: PIDGains | dict | None = None,
+                 **settings: Any) -> None:
+        super().__init__(env, **settings)
         self.gains = gains = coerce_dataclass(PIDGains, gains, "gains")
         dt = self.settings.control_dt
         self.cross_track_integral = Integrator(dt, INTEGRAL_LIMIT, gains.integral_band)

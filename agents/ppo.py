@@ -1,16 +1,22 @@
-"""The shipped PPO policy (stable-baselines3), as an agent with ``reset()`` and ``act(obs)``."""
+"""A trained stable-baselines3 PPO policy as an agent (the shipped one by default)."""
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from agents.base import Agent, check_observation
 
 POLICY_DIR = "policies"
 MODEL_FILE = "ppo_diffdrive.zip"
 STATS_FILE = "ppo_diffdrive_vecnormalize.pkl"
+STATS_NAME = "vecnormalize.pkl"
+"""The statistics' file name that ``scripts/train_ppo.py`` writes beside ``model.zip``."""
 
 
 def shipped_policy_files() -> tuple[Path, Path]:
@@ -19,38 +25,83 @@ def shipped_policy_files() -> tuple[Path, Path]:
     return root / MODEL_FILE, root / STATS_FILE
 
 
-class PPOAgent:
+def metadata_path(model_path: str | os.PathLike) -> Path:
+    """The JSON written beside a model: what it was trained on (task, observation names)."""
+    return Path(model_path).with_suffix(".json")
+
+
+def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
+    """What a policy trained on ``env`` must find again in the env it runs in."""
+    from agents.base import unwrap_env
+
+    inner = unwrap_env(env)
+    return {"env_id": env_id, "task": type(inner.task).__name__,
+            "observation_names": list(inner.observation_names),
+            "v_ref": inner.task.v_ref, "v_max": inner.task.v_max,
+            "control_dt": inner.task.control_dt}
+
+
+class PPOAgent(Agent):
     """A trained SB3 PPO policy, deterministic, with VecNormalize's observation scaling.
 
     Args:
+        env: the env it will run in (see :class:`agents.base.Agent`); default: the
+            default line env.
         model_path: an SB3 ``model.zip``; default: the policy shipped with the package.
-        stats_path: the ``vecnormalize.pkl`` saved beside it; default: the shipped one.
-        **env_kwargs: accepted for a uniform ``make_agent`` interface; the policy was
-            trained on the default env and does not use them.
+        stats_path: the VecNormalize statistics saved beside it (``vecnormalize.pkl``);
+            default: the shipped one or the file beside ``model_path``.
+        **settings: settings of the default line env when ``env`` is not given.
+
+    The task, observation layout, v_ref, v_max and control_dt the policy was trained on
+    are read from the JSON beside the model (``metadata_path``); an env that differs is
+    refused with a ValueError.
     """
 
-    def __init__(self, model_path: str | os.PathLike | None = None,
-                 stats_path: str | os.PathLike | None = None, **env_kwargs: object) -> None:
+    name = "ppo"
+
+    def __init__(self, env: Any = None, *, model_path: str | os.PathLike | None = None,
+                 stats_path: str | os.PathLike | None = None, **settings: Any) -> None:
+        super().__init__(env, **settings)
         from stable_baselines3 import PPO
 
         if model_path is None:
             model_path, default_stats = shipped_policy_files()
         else:
-            default_stats = Path(model_path).with_name("vecnormalize.pkl")
+            default_stats = Path(model_path).with_name(STATS_NAME)
         model_path = Path(model_path)
         stats_path = Path(stats_path or default_stats)
         for name, path in (("model_path", model_path), ("stats_path", stats_path)):
             if not path.is_file():
                 raise ValueError(f"{name} {str(path)!r} is not a file")
         self.model = PPO.load(model_path, device="cpu")
+        self._check_trained_on(model_path)
         with open(stats_path, "rb") as handle:
             normalizer = pickle.load(handle)
         self._mean = normalizer.obs_rms.mean.astype(np.float64)
         self._scale = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon)
         self._clip = float(normalizer.clip_obs) if normalizer.norm_obs else np.inf
         self._normalize = bool(normalizer.norm_obs)
-        self._policy = self.model.policy
-        self._policy.set_training_mode(False)
+        self.model.policy.set_training_mode(False)
+
+    def _check_trained_on(self, model_path: Path) -> None:
+        shape = self.model.observation_space.shape
+        if shape != (self.n_observations,):
+            raise ValueError(f"the policy takes observations of shape {shape}, the env gives "
+                             f"({self.n_observations},): it was trained on another task")
+        path = metadata_path(model_path)
+        if not path.is_file():
+            return
+        trained = json.loads(path.read_text())
+        task = self.settings.task
+        here = {"task": type(task).__name__,
+                "observation_names": list(self.settings.observation_names),
+                "v_ref": task.v_ref, "v_max": task.v_max, "control_dt": task.control_dt}
+        differ = sorted(key for key, value in here.items() if trained.get(key) != value)
+        if differ:
+            raise ValueError(
+                f"the policy {str(model_path)!r} was trained on {trained.get('env_id')} with "
+                + ", ".join(f"{k}={trained.get(k)!r}" for k in differ)
+                + "; this env has " + ", ".join(f"{k}={here[k]!r}" for k in differ))
 
     def reset(self) -> None:
         """The policy is memoryless: nothing to reset."""
@@ -63,10 +114,7 @@ class PPOAgent:
         return obs.astype(np.float32)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """The deterministic action for one observation (12,), float32 (2,) in [-1, 1]."""
-        import torch
-
-        with torch.no_grad():
-            tensor = torch.as_tensor(self.normalize(obs)[None])
-            action = self._policy._predict(tensor, deterministic=True).numpy()[0]
-        return np.clip(action, -1.0, 1.0).astype(np.float32)
+        """The deterministic action for one observation: float32 (2,) in [-1, 1]."""
+        check_observation(obs, self.n_observations)
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return np.asarray(action, dtype=np.float32)

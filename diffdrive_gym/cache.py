@@ -17,8 +17,9 @@ import importlib.metadata
 import os
 import sys
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 CACHE_ENV_VAR = "DIFFDRIVE_GYM_CACHE_DIR"
 HEADER_PREFIX = b"# diffdrive-gym cache, sha256="
@@ -72,6 +73,19 @@ def write_atomically(path: str | Path, data: str | bytes, mode: int = 0o644) -> 
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def save_atomically(save: Callable[[Path], Any], path: str | Path) -> None:
+    """Call ``save(tmp)`` for a temporary path beside ``path`` (e.g. SB3's ``model.save``),
+    then rename it onto ``path``; nothing is left behind if ``save`` fails."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp{''.join(path.suffixes)}")
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def write_checksummed(path: str | Path, payload: bytes) -> None:

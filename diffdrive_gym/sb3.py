@@ -1,14 +1,15 @@
-"""The batched env as a stable-baselines3 ``VecEnv`` (SB3 does not take Gymnasium vector
-envs, see SB3 issue 1608).
+"""Any registered diffdrive-gym env, natively batched, as a stable-baselines3 ``VecEnv``
+(SB3 does not take Gymnasium vector envs, see SB3 issue 1608).
 
-SB3's contract differs from Gymnasium 1.x's vector API: episodes restart in the same step
-(the returned observation is the new episode's first one, the last one goes to
-``infos[i]["terminal_observation"]``), ``dones = terminated | truncated`` and
-``infos[i]["TimeLimit.truncated"]`` marks time limits. ``VecMonitor`` and
-``VecNormalize`` work on top.
+A thin layer over the native vector env in Gymnasium's SAME_STEP autoreset mode, which
+is SB3's contract: episodes restart in the step that ends them (the returned observation
+is the new episode's first one, the last one goes to ``infos[i]["terminal_observation"]``),
+``dones = terminated | truncated`` and ``infos[i]["TimeLimit.truncated"]`` marks time
+limits. ``VecMonitor`` and ``VecNormalize`` work on top.
 
 >>> from diffdrive_gym.sb3 import DiffDriveVecEnv
->>> venv = DiffDriveVecEnv(num_envs=64)          # kwargs as for LineTrackingVectorEnv
+>>> venv = DiffDriveVecEnv(num_envs=64)                       # DiffDriveLine-v0
+>>> venv = DiffDriveVecEnv(64, env_id="DiffDriveLine-v0", v_ref=1.5)   # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnv,
     VecEnvIndices,
@@ -24,19 +27,31 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
-from diffdrive_gym.envs import LineTrackingVectorEnv
+from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
+from diffdrive_gym.registration import ENV_ID
 
 
 class DiffDriveVecEnv(VecEnv):
-    """``LineTrackingVectorEnv`` behind SB3's ``VecEnv`` interface.
+    """The native vector env of ``env_id`` behind SB3's ``VecEnv`` interface.
 
-    Attribute access (``get_attr``, ``set_attr``, ``env_method``) goes to the one batched
-    env for every index, e.g. ``set_attr("motor_constant_range", (0.9, 1.1))`` widens
-    the mismatch of the next episodes of all envs.
+    Args:
+        num_envs: number of robots.
+        env_id: a registered diffdrive-gym id (default ``DiffDriveLine-v0``).
+        **env_kwargs: the env's constructor arguments (as for ``gym.make_vec``).
+
+    ``get_attr``, ``set_attr`` and ``env_method`` honour ``indices``: task settings may
+    differ per env (``set_attr("motor_constant_range", (0.9, 1.1), indices=[0])``), and
+    ``env_method("reset", indices=[...])`` resets only those envs. Infos carry only
+    ``terminal_observation`` and ``TimeLimit.truncated`` (building per-env dicts of every
+    key would cost more than the step); the native env's infos hold the rest.
     """
 
-    def __init__(self, num_envs: int, **env_kwargs: Any) -> None:
-        self.venv = LineTrackingVectorEnv(num_envs, **env_kwargs)
+    def __init__(self, num_envs: int, env_id: str = ENV_ID, **env_kwargs: Any) -> None:
+        venv = gym.make_vec(env_id, num_envs, vectorization_mode="vector_entry_point",
+                            autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
+        if not isinstance(venv.unwrapped, DiffDriveVectorEnv):
+            raise ValueError(f"env_id must be a diffdrive-gym env, got {env_id!r}")
+        self.venv: DiffDriveVectorEnv = venv.unwrapped
         self.render_mode = self.venv.render_mode
         super().__init__(num_envs, self.venv.single_observation_space,
                          self.venv.single_action_space)
@@ -56,46 +71,59 @@ class DiffDriveVecEnv(VecEnv):
         self._actions = actions
 
     def step_wait(self) -> VecEnvStepReturn:
-        reward, terminated, truncated = self.venv.advance(self._actions)
-        obs = self.venv.batch.obs.copy()
+        obs, reward, terminated, truncated, info = self.venv.step(self._actions)
         dones = terminated | truncated
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        done_rows = np.flatnonzero(dones)
-        if done_rows.size:
-            for j in done_rows:
-                infos[j]["terminal_observation"] = obs[j]
-                infos[j]["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
-            self.venv.restart(done_rows)
-            obs = obs.copy()
-            obs[done_rows] = self.venv.batch.obs[done_rows]
+        for j in np.flatnonzero(dones):
+            infos[j]["terminal_observation"] = info["final_obs"][j]
+            infos[j]["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:
         self.venv.close()
 
-    def _indices(self, indices: VecEnvIndices) -> Sequence[int]:
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
-            return range(self.num_envs)
+            return list(range(self.num_envs))
         if isinstance(indices, (int, np.integer)):
             return [int(indices)]
-        return indices
+        return [int(j) for j in indices]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.venv, attr_name)
-        return [value for _ in self._indices(indices)]
+        values = self.venv.get_attr(attr_name)
+        return [values[j] for j in self._indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        if indices is not None and len(self._indices(indices)) != self.num_envs:
-            raise ValueError("set_attr acts on the whole batch: pass indices=None")
-        setattr(self.venv, attr_name, value)
+        rows = self._indices(indices)
+        if len(rows) == self.num_envs and sorted(rows) == list(range(self.num_envs)):
+            setattr(self.venv, attr_name, value)
+        elif attr_name in self.venv.task.EPISODE_SETTINGS:
+            self.venv.set_task(rows=rows, **{attr_name: value})
+        else:
+            raise ValueError(f"{attr_name} is shared by the batch: set it for every env "
+                             "(indices=None)")
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:
+        rows = self._indices(indices)
+        if method_name == "reset":
+            mask = np.zeros(self.num_envs, dtype=bool)
+            mask[rows] = True
+            options = {**(method_kwargs.pop("options", None) or {}), "reset_mask": mask}
+            obs, _ = self.venv.reset(*method_args, options=options, **method_kwargs)
+            return [obs[j] for j in rows]
+        if method_name == "set_task":
+            self.venv.set_task(rows, *method_args, **method_kwargs)
+            return [None for _ in rows]
+        if len(rows) != self.num_envs:
+            raise ValueError(f"{method_name} acts on the whole batch: pass indices=None "
+                             "(per-env methods: reset, set_task)")
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._indices(indices)]
+        return [result for _ in rows]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [self.venv.render()]
+        frames = self.venv.render()
+        return list(frames) if frames is not None else [None] * self.num_envs

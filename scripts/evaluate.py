@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ import numpy as np
 
 import diffdrive_gym
 from agents import AGENT_NAMES, make_agent
+from diffdrive_gym.cache import write_atomically
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -96,7 +96,7 @@ def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: in
     v_ref = env.unwrapped.task.v_ref
     episodes, summary = {}, {}
     for name in agent_names:
-        agent = make_agent(name, **agent_kwargs.get(name, {}))
+        agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         start = time.perf_counter()
         runs = [run_episode(env, agent, label, options)
                 for label, options in evaluation_set(n_random)]
@@ -212,14 +212,9 @@ def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Pa
         env = RecordVideo(gym.make(diffdrive_gym.ENV_ID, render_mode="rgb_array"),
                           video_folder=str(out / "videos" / name), name_prefix=name,
                           episode_trigger=lambda _: True, disable_logger=True)
-        run_episode(env, make_agent(name, **agent_kwargs.get(name, {})), name, POST_CASE)
+        run_episode(env, make_agent(name, env=env, **agent_kwargs.get(name, {})), name,
+                    POST_CASE)
         env.close()
-
-
-def write_atomically(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

@@ -1,10 +1,12 @@
-"""Train PPO (stable-baselines3) on DiffDriveLine-v0 through the batched SB3 adapter.
+"""Train PPO (stable-baselines3) on a diffdrive-gym env through the batched SB3 adapter.
 
-    python scripts/train_ppo.py --out runs/ppo                 # YAML budget
+    python scripts/train_ppo.py --out runs/ppo                 # DiffDriveLine-v0, YAML budget
+    python scripts/train_ppo.py --env-id DiffDrivePath-v0 --out runs/ppo_path
     python scripts/train_ppo.py --timesteps 20000 --out /tmp/x # a quick check
 
 Writes to --out: model.zip, vecnormalize.pkl (observation statistics, needed to run the
-policy), best/ (EvalCallback's best model and its statistics), checkpoints/, tb/
+policy), model.json (what it was trained on: the agent refuses another env), best/
+(EvalCallback's best model and its statistics), checkpoints/, tb/
 (TensorBoard), evaluations.npz, train_summary.json (steps, wall time, steps/s). Every
 file is written to a temporary name and renamed, so an interrupted run never leaves a
 half-written model. Hyperparameters come from hyperparams/ppo.yml (RL Zoo format).
@@ -14,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -27,6 +28,8 @@ from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 import diffdrive_gym
+from agents.ppo import metadata_path, training_metadata
+from diffdrive_gym.cache import save_atomically, write_atomically
 from diffdrive_gym.sb3 import DiffDriveVecEnv
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,17 +50,6 @@ def load_hyperparams(path: Path, env_id: str = diffdrive_gym.ENV_ID) -> dict[str
     return hyperparams
 
 
-def atomic_save(save: Any, path: Path) -> None:
-    """Call ``save(tmp_path)`` then rename onto ``path`` (never a half-written file)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        save(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 class FixedSetEvalCallback(EvalCallback):
     """EvalCallback whose evaluations all use the same seeded episodes."""
 
@@ -67,8 +59,9 @@ class FixedSetEvalCallback(EvalCallback):
         return super()._on_step()
 
 
-def make_env(n_envs: int, normalize: dict | bool, training: bool, seed: int) -> VecNormalize:
-    venv = VecMonitor(DiffDriveVecEnv(n_envs))
+def make_env(env_id: str, n_envs: int, normalize: dict | bool, training: bool,
+             seed: int) -> VecNormalize:
+    venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id))
     venv.seed(seed)
     options = normalize if isinstance(normalize, dict) else {}
     if not normalize:
@@ -79,7 +72,7 @@ def make_env(n_envs: int, normalize: dict | bool, training: bool, seed: int) -> 
 
 
 def train(args: argparse.Namespace) -> dict[str, Any]:
-    hyperparams = load_hyperparams(args.config)
+    hyperparams = load_hyperparams(args.config, args.env_id)
     n_envs = args.n_envs or int(hyperparams.pop("n_envs"))
     hyperparams.pop("n_envs", None)
     timesteps = int(args.timesteps or hyperparams.pop("n_timesteps"))
@@ -90,8 +83,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    env = make_env(n_envs, normalize, training=True, seed=args.seed)
-    eval_env = make_env(args.eval_episodes, normalize, training=False, seed=EVAL_SEED)
+    env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed)
+    eval_env = make_env(args.env_id, args.eval_episodes, normalize, training=False,
+                        seed=EVAL_SEED)
     model = PPO(policy, env, seed=args.seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **hyperparams)
     eval_every = max(1, args.eval_every // n_envs)
@@ -107,21 +101,25 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     model.learn(total_timesteps=timesteps, callback=callbacks,
                 progress_bar=args.progress_bar)
     wall = time.perf_counter() - start
-    atomic_save(model.save, out / "model.zip")
-    atomic_save(env.save, out / "vecnormalize.pkl")
+    save_atomically(model.save, out / "model.zip")
+    save_atomically(env.save, out / "vecnormalize.pkl")
+    metadata = training_metadata(env.venv, args.env_id)
+    write_atomically(metadata_path(out / "model.zip"), json.dumps(metadata, indent=1) + "\n")
     summary = {
-        "timesteps": int(model.num_timesteps), "n_envs": n_envs, "seed": args.seed,
+        "env_id": args.env_id, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "seed": args.seed,
         "wall_time_s": wall, "steps_per_s": model.num_timesteps / wall,
         "best_mean_eval_reward": float(callbacks[0].best_mean_reward),
         "config": str(args.config), "torch_threads": args.threads,
     }
-    atomic_save(lambda p: Path(p).write_text(json.dumps(summary, indent=2)),
-                out / "train_summary.json")
+    write_atomically(out / "train_summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env-id", default=diffdrive_gym.ENV_ID,
+                        help="a registered diffdrive-gym id (its entry in --config)")
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
     parser.add_argument("--timesteps", type=int, default=None, help="default: YAML n_timesteps")
     parser.add_argument("--n-envs", type=int, default=None, help="default: YAML n_envs")

@@ -53,9 +53,9 @@ class RobotBatch:
         self.params_nominal = params
         self.hub_force = check_hub_force(hub_force)
         self.kernels = task_kernels(task, self.hub_force)
-        self.task = task
-        self.settings = task.settings_array()
-        self.q = q_values(task, self.kernels.layout)
+        self.tasks = [task] * n
+        self.settings = np.tile(task.settings_array(), (n, 1))
+        self.q = np.tile(q_values(task, self.kernels.layout), (n, 1))
         self.states = np.zeros((n, N_STATES))
         self.params = np.tile(params.to_array(), (n, 1))
         self.geometry = np.zeros((n, task.reference.geometry_length))
@@ -86,21 +86,33 @@ class RobotBatch:
         rows[:, _MOTOR_CONSTANTS] = corners
         return core.stable_substeps(rows, self.task.control_dt, self.task.v_max, self.hub_force)
 
-    def set_task(self, **changes: Any) -> TrackingTask:
-        """Replace task settings that may change between episodes (validated)."""
+    @property
+    def task(self) -> TrackingTask:
+        """Robot 0's task (every robot's has the same terms and fixed settings)."""
+        return self.tasks[0]
+
+    def set_task(self, rows: Any = None, **changes: Any) -> None:
+        """Replace task settings that may change between episodes (validated), for the
+        robots in ``rows`` (indices; default all)."""
         fixed = sorted(set(changes) - set(self.task.EPISODE_SETTINGS))
         if fixed:
             raise ValueError(f"{fixed} are fixed when the env is made; settings that may "
                              f"change between episodes: {list(self.task.EPISODE_SETTINGS)}")
-        task = self.task.replace(**changes)
-        kernels = task_kernels(task, self.hub_force)
-        if kernels is not self.kernels:
-            raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. a "
-                             "weight from 0 adds a term); make a new env instead")
-        self.task = task
-        self.settings = task.settings_array()
-        self.q = q_values(task, self.kernels.layout)
-        return task
+        rows = range(self.n) if rows is None else [int(j) for j in np.atleast_1d(rows)]
+        updated = {}
+        for j in rows:
+            if not 0 <= j < self.n:
+                raise ValueError(f"env index {j} out of range 0..{self.n - 1}")
+            old = self.tasks[j]
+            if old not in updated:
+                task = old.replace(**changes)
+                if task_kernels(task, self.hub_force) is not self.kernels:
+                    raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. "
+                                     "a weight from 0 adds a term); make a new env instead")
+                updated[old] = task
+            self.tasks[j] = task = updated[old]
+            self.settings[j] = task.settings_array()
+            self.q[j] = q_values(task, self.kernels.layout)
 
     def reset_row(self, j: int, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
         """Start a new episode for robot j: at rest, sampled (or given) K and pose.
@@ -108,7 +120,7 @@ class RobotBatch:
         ``options`` must come from ``task.check_options``. The observation is computed by
         :meth:`observe` (once for all reset rows).
         """
-        task = self.task
+        task = self.tasks[j]
         motor_constants = rng.uniform(*task.motor_constant_range, size=2)
         offset = rng.uniform(-task.start_offset, task.start_offset)
         heading = rng.uniform(-task.start_heading, task.start_heading)

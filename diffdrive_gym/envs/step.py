@@ -6,7 +6,7 @@ terms (``reference_errors``, ``observe_robot``, ``reward_robot``, ``status_robot
 one call advances the whole batch.
 
 Arrays (row j = robot j; slots in :mod:`diffdrive_gym.envs.slots`): states (n, 9),
-actions (n, 2), params (n, 11), settings (N_SETTINGS,), q (n_q,) the terms' own
+actions (n, 2), params (n, 11), settings (n, N_SETTINGS), q (n, n_q) the terms' own
 settings and weights, geometry (n, g) the reference rows, memory (n, N_MEMORY),
 obs (n, n_obs) float32, reward (n,), reward_terms (n, n_reward_terms), status (n,)
 int64, errors (n, N_ERRORS), elapsed (n,) int64 steps since reset, active (n,) bool:
@@ -59,18 +59,19 @@ def measure(s, p, geometry, memory, errors):
     errors[ERR_SPEED] = 0.5 * p[P_R] * (s[S_PHI1_DOT] + s[S_PHI2_DOT])
 
 
-@kernel("void(float64[:, ::1], float64[:, ::1], float64[::1], float64[::1], "
+@kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
         "float64[:, ::1], float64[:, ::1], float32[:, ::1], float64[:, ::1], int64[::1])")
 def observe_rows(states, params, settings, q, geometry, memory, obs, errors, rows):
     """Errors and observations of the robots in ``rows`` (after they were reset)."""
     action = np.zeros(2)
     for j in rows:
         measure(states[j], params[j], geometry[j], memory[j], errors[j])
-        observe_robot(states[j], params[j], settings, errors[j], memory[j], action, q, obs[j])
+        observe_robot(states[j], params[j], settings[j], errors[j], memory[j], action, q[j],
+                      obs[j])
 
 
-@kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], "
-        "float64[::1], float64[:, ::1], int64, float64[:, ::1], float32[:, ::1], float64[::1], "
+@kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
+        "float64[:, ::1], float64[:, ::1], int64, float64[:, ::1], float32[:, ::1], float64[::1], "
         "float64[:, ::1], int64[::1], float64[:, ::1], int64[::1], boolean[::1])")
 def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, obs, reward,
                reward_terms, status, errors, elapsed, active):
@@ -83,10 +84,6 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, ob
         if active[j] and not (math.isfinite(actions[j, ACT_1])
                               and math.isfinite(actions[j, ACT_2])):
             return 1 + j
-    control_dt = settings[SET_CONTROL_DT]
-    v_max = settings[SET_V_MAX]
-    limit = settings[SET_INTEGRAL_LIMIT]
-    h = control_dt / n_sub
     scratch = np.empty((6, N_STATES))
     volts = np.empty(2)
     action = np.empty(2)
@@ -94,7 +91,10 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, ob
     for j in range(n):
         if not active[j]:
             continue
-        s = states[j]
+        s, m_j, settings_j, q_j = states[j], memory[j], settings[j], q[j]
+        control_dt = settings_j[SET_CONTROL_DT]
+        v_max = settings_j[SET_V_MAX]
+        h = control_dt / n_sub
         action[ACT_1] = clip(actions[j, ACT_1], 1.0)
         action[ACT_2] = clip(actions[j, ACT_2], 1.0)
         volts[V_1] = action[ACT_1] * v_max
@@ -109,19 +109,19 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, ob
             finite = finite and math.isfinite(s[m])
         if not finite:
             s[:] = scratch[5]  # keep the last finite state
-        m_j = memory[j]
         measure(s, params[j], geometry[j], m_j, errors[j])
         if finite:
-            reward[j] = reward_robot(s, params[j], settings, errors[j], m_j, action, q,
+            reward[j] = reward_robot(s, params[j], settings_j, errors[j], m_j, action, q_j,
                                      reward_terms[j])
-            status[j] = status_robot(s, params[j], settings, errors[j], m_j, action, q)
+            status[j] = status_robot(s, params[j], settings_j, errors[j], m_j, action, q_j)
         else:
             reward[j] = 0.0
             reward_terms[j, :] = 0.0
             status[j] = STATUS_NON_FINITE
-        m_j[MEM_INTEGRAL] = clip(m_j[MEM_INTEGRAL] + errors[j, ERR_CROSS_TRACK] * control_dt, limit)
+        m_j[MEM_INTEGRAL] = clip(m_j[MEM_INTEGRAL] + errors[j, ERR_CROSS_TRACK] * control_dt,
+                                 settings_j[SET_INTEGRAL_LIMIT])
         m_j[MEM_PREVIOUS_ACTION_1] = action[ACT_1]
         m_j[MEM_PREVIOUS_ACTION_2] = action[ACT_2]
-        observe_robot(s, params[j], settings, errors[j], m_j, action, q, obs[j])
+        observe_robot(s, params[j], settings_j, errors[j], m_j, action, q_j, obs[j])
         elapsed[j] += 1
     return 0

@@ -52,14 +52,42 @@ Decoder = Callable[[float, Mapping[str, float], float, float], float]
 REWARD_KINDS = ("gate", "sum", "penalty")
 
 
+class TermParams(Mapping[str, float]):
+    """A term's own settings: an immutable, hashable, ordered mapping name -> float."""
+
+    def __init__(self, items: Mapping[str, float] | None = None) -> None:
+        self._items = dict(items or {})
+
+    def __getitem__(self, key: str) -> float:
+        return self._items[key]
+
+    def __iter__(self):
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._items.items()))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Mapping) and list(self.items()) == list(other.items())
+
+    def __repr__(self) -> str:
+        return repr(self._items)
+
+
 def _check_term(term: Any) -> None:
     if not (isinstance(term.name, str) and term.name.isidentifier()):
         raise ValueError(f"a term's name must be an identifier, got {term.name!r}")
     if not hasattr(term.function, "__kernel_signature__"):
         raise ValueError(f"term {term.name!r}: function must be marked with @kernel")
+    if not isinstance(term.params, Mapping):
+        raise ValueError(f"term {term.name!r}: params must be a mapping name -> number, "
+                         f"got {term.params!r}")
     params = {key: finite_number(f"{term.name}.params[{key!r}]", value)
-              for key, value in dict(term.params).items()}
-    object.__setattr__(term, "params", params)
+              for key, value in term.params.items()}
+    object.__setattr__(term, "params", TermParams(params))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +104,7 @@ class ObservationTerm:
 
     name: str
     function: Callable
-    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    params: Mapping[str, float] = dataclasses.field(default_factory=TermParams)
     unit: str = "-"
     decode: Decoder | None = None
 
@@ -101,7 +129,7 @@ class RewardTerm:
     function: Callable
     weight: float = 1.0
     kind: str = "sum"
-    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    params: Mapping[str, float] = dataclasses.field(default_factory=TermParams)
 
     def __post_init__(self) -> None:
         _check_term(self)
@@ -127,7 +155,7 @@ class TerminationTerm:
 
     name: str
     function: Callable
-    params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    params: Mapping[str, float] = dataclasses.field(default_factory=TermParams)
 
     def __post_init__(self) -> None:
         _check_term(self)

@@ -176,24 +176,35 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
     # Attributes ------------------------------------------------------------------------------
 
     def get_attr(self, name: str) -> tuple[Any, ...]:
-        """The attribute ``name`` once per env (the batch shares one value)."""
+        """The attribute ``name`` of every env: a task setting per env, else the batch's
+        attribute once per env."""
+        if name in self.task.EPISODE_SETTINGS:
+            return tuple(getattr(task, name) for task in self.batch.tasks)
         value = getattr(self, name)
         return tuple(value for _ in range(self.num_envs))
 
     def set_attr(self, name: str, values: Any) -> None:
-        """Set ``name``: one value, or a list/tuple of num_envs values (as SyncVectorEnv
-        reads it), which must be equal since the batch shares its settings."""
-        if isinstance(values, (list, tuple)):
-            if len(values) != self.num_envs:
-                raise ValueError(f"values must be one value or a list of {self.num_envs}, "
-                                 f"got {len(values)}")
-            first = values[0]
-            if any(not np.array_equal(np.asarray(v, dtype=object), np.asarray(first, dtype=object))
-                   for v in values[1:]):
-                raise ValueError(f"{name}: the native vector env shares its settings across "
-                                 "envs; pass one value (or a list of equal values)")
-            values = first
-        setattr(self, name, values)
+        """Set ``name``: one value for every env, or a list/tuple of num_envs values, one
+        per env (as ``SyncVectorEnv`` reads it). Task settings (``task.EPISODE_SETTINGS``)
+        may differ per env; other attributes take one value."""
+        if not isinstance(values, (list, tuple)):
+            setattr(self, name, values)
+            return
+        if len(values) != self.num_envs:
+            raise ValueError(f"values must be one value or a list of {self.num_envs}, "
+                             f"got {len(values)}")
+        if name in self.task.EPISODE_SETTINGS:
+            for j, value in enumerate(values):
+                self.set_task(rows=[j], **{name: value})
+            return
+        if any(value is not values[0] and value != values[0] for value in values[1:]):
+            raise ValueError(f"{name} is shared by the batch: pass one value")
+        setattr(self, name, values[0])
+
+    def set_task(self, rows: Any = None, **changes: Any) -> None:
+        """Change task settings (``task.EPISODE_SETTINGS``) of the envs in ``rows``
+        (default all)."""
+        self.batch.set_task(rows, **changes)
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         """Call method ``name`` (or read attribute ``name``) once for the batch; the result
