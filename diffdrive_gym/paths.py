@@ -537,61 +537,63 @@ def path_segment_count(row):
 
 
 @kernel()
-def path_segment_distance2(row, j, x, y):
-    """Squared distance (m^2) from (x, y) to the chord of segment j (unwrapped index)."""
+def nearest_segment_in(row, first, last, x, y):
+    """The segment (unwrapped index) among first ... last whose chord is nearest to
+    (x, y) m; ties go to the earlier one. The chords' length is taken as ds (true to
+    O((k ds)^2) relative, enough to choose a segment; path_errors then projects exactly).
+    One pass, no division, no allocation."""
     n = int(row[PATH_N])
     capacity = int(row[PATH_CAPACITY])
-    i0 = j % n
-    if i0 < 0:
-        i0 += n
-    i1 = i0 + 1
-    if i1 == n:
-        i1 = 0
     bx = PATH_HEADER + PATH_X * capacity
     by = PATH_HEADER + PATH_Y * capacity
+    inverse_ds2 = 1.0 / (row[PATH_DS] * row[PATH_DS])
+    i0 = first % n
+    if i0 < 0:
+        i0 += n
     ax = row[bx + i0]
     ay = row[by + i0]
-    dx = row[bx + i1] - ax
-    dy = row[by + i1] - ay
-    u = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
-    u = min(max(u, 0.0), 1.0)
-    ex = x - ax - u * dx
-    ey = y - ay - u * dy
-    return ex * ex + ey * ey
+    best = first
+    best_d2 = math.inf
+    for j in range(first, last + 1):
+        i1 = i0 + 1
+        if i1 == n:
+            i1 = 0
+        bx1 = row[bx + i1]
+        by1 = row[by + i1]
+        dx = bx1 - ax
+        dy = by1 - ay
+        u = ((x - ax) * dx + (y - ay) * dy) * inverse_ds2
+        u = min(max(u, 0.0), 1.0)
+        ex = x - ax - u * dx
+        ey = y - ay - u * dy
+        d2 = ex * ex + ey * ey
+        if d2 < best_d2:
+            best = j
+            best_d2 = d2
+        ax = bx1
+        ay = by1
+        i0 = i1
+    return best
 
 
 @kernel()
 def nearest_index(row, x, y, start_index):
     """Segment (unwrapped index) nearest to (x, y) m among start_index - behind ...
-    start_index + ahead (the row's window); open paths clamp to their segments. O(window).
-    Ties go to the earlier segment."""
+    start_index + ahead (the row's window, PATH_BEHIND / PATH_AHEAD); an open path clamps
+    the window to its segments. O(window), independent of the path's length."""
     n_segments = path_segment_count(row)
     first = start_index - int(row[PATH_BEHIND])
     last = start_index + int(row[PATH_AHEAD])
     if row[PATH_CLOSED] == 0.0:
         first = min(max(first, 0), n_segments - 1)
         last = min(max(last, 0), n_segments - 1)
-    best = first
-    best_d2 = math.inf
-    for j in range(first, last + 1):
-        d2 = path_segment_distance2(row, j, x, y)
-        if d2 < best_d2:
-            best = j
-            best_d2 = d2
-    return best
+    return nearest_segment_in(row, first, last, x, y)
 
 
 @kernel()
 def global_nearest_index(row, x, y):
     """Segment nearest to (x, y) m over the whole path, O(n): for a start anywhere."""
-    best = 0
-    best_d2 = math.inf
-    for j in range(path_segment_count(row)):
-        d2 = path_segment_distance2(row, j, x, y)
-        if d2 < best_d2:
-            best = j
-            best_d2 = d2
-    return best
+    return nearest_segment_in(row, 0, path_segment_count(row) - 1, x, y)
 
 
 @kernel()
@@ -699,6 +701,6 @@ def path_errors_batch(rows, poses, indices, out):
                                  indices[r], out[r])
 
 
-PATH_KERNELS = (path_segment_count, path_segment_distance2, nearest_index,
+PATH_KERNELS = (path_segment_count, nearest_segment_in, nearest_index,
                 global_nearest_index, path_errors, curvature_at, path_errors_batch)
 """The kernels in dependency order, for ``codegen`` (needs the PATH_CONSTANTS emitted)."""
