@@ -45,12 +45,15 @@ samples j and j + 1; start an episode at 0, or at :func:`global_nearest_index` f
 arbitrary pose). :func:`path_errors` searches segments ``j - behind ... j + ahead``
 (``pack``'s ``window_behind`` = 0.1 m and ``window_ahead`` = 0.5 m by default, rounded up
 to whole segments), O(1) per step, for the one nearest to the robot, then projects onto
-the circular arc that joins its two samples (exact for circles and lines, continuous
-across segments). Because the window is bounded in arc length, the match never jumps to a
-far part of a self-intersecting path (the figure-eight's crossing), and because
-``window_ahead`` exceeds the distance a robot travels in one control step it cannot fall
-behind; it could only skip a turn that comes back within ``window_ahead`` of arc length to
-the robot, i.e. a hairpin of radius below about ``window_ahead / pi`` (0.16 m by default).
+the circular arc that joins its two samples with their headings: exact for circles and
+lines, within O(ds^3 dk/ds) elsewhere (about 1e-6 m / 1e-5 rad at ds = 0.05 m on the
+random paths' clothoid ramps, 1e-4 at ds = 0.1 m), and continuous across segments.
+Because the window is bounded in arc length, the match never jumps to a far part of a
+self-intersecting path (the figure-eight's crossing); because ``window_ahead`` exceeds
+the distance a robot travels in one control step, it cannot fall behind (the match
+advances at most ``window_ahead`` per call). It could only skip a turn that comes back
+within ``window_ahead`` of arc length to the robot, i.e. a hairpin of radius below about
+``window_ahead / pi`` (0.16 m by default).
 So ``window_ahead`` must be >= max speed * control_dt + margin (0.5 m covers 4 m/s at
 0.05 s with 0.3 m to spare).
 
@@ -496,6 +499,8 @@ def pack(path: Path, capacity: int | None = None,
     """``path`` as one float64 row of length ``row_length(capacity)`` (capacity defaults to
     path.n). ``window_ahead`` / ``window_behind`` (m, rounded up to whole segments) bound
     the nearest-point search around the last match; see the module docstring."""
+    if not isinstance(path, Path):
+        raise ValueError(f"path must be a Path, got {type(path).__name__}")
     capacity = path.n if capacity is None else capacity
     size = row_length(capacity)
     if path.n > capacity:

@@ -245,6 +245,16 @@ def test_open_path_progress_before_start_and_beyond_end():
     assert j == 0 and out[P.PATH_PROGRESS] == pytest.approx(-1.0, abs=1e-12)
 
 
+def test_pose_beyond_the_centre_of_curvature_stays_finite():
+    """Further left of a turn than its radius (beyond the centre), the arc projection is
+    undefined: the chord is used instead, and the results stay finite."""
+    row = P.pack(P.path_from_waypoints(P.circle_waypoints(5.0)))
+    for x, y in ((0.0, 5.0), (0.0, 6.0), (0.3, 9.0)):
+        j, out = errors(row, x, y, 0.0, 0)
+        assert np.all(np.isfinite(out))
+        assert -row[P.PATH_BEHIND] <= j <= row[P.PATH_AHEAD]
+
+
 # --------------------------------------------------------------------------- curvature
 
 
@@ -366,6 +376,10 @@ def test_other_bad_arguments():
         P.path_from_waypoints([[0, 0], [1, 0], [0, 0]])
     with pytest.raises(ValueError, match="radius must be"):
         P.circle_waypoints(radius=-1.0)
+    with pytest.raises(ValueError, match="path must be a Path"):
+        P.pack(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="window_ahead must be"):
+        P.pack(P.path_from_waypoints([[0, 0], [1, 0]]), window_ahead=0.0)
     with pytest.raises(ValueError, match="min_length must be"):
         P.path_from_waypoints([[0, 0], [1, 0]], min_length=np.nan)
 
