@@ -158,6 +158,14 @@ class Path:
         object.__setattr__(self, "ds", positive_number("Path.ds", self.ds))
         object.__setattr__(self, "length", positive_number("Path.length", self.length))
         object.__setattr__(self, "closed", bool(self.closed))
+        # The kernels take sample i to lie at s = i * ds, and the length to match.
+        uniform = np.arange(n) * self.ds
+        if not np.allclose(arrays["s"], uniform, rtol=0.0, atol=1e-9 * (1.0 + uniform[-1])):
+            raise ValueError("Path.s must be i * ds for sample i (uniform arc length)")
+        expected = (n if self.closed else n - 1) * self.ds
+        if abs(self.length - expected) > 1e-9 * (1.0 + expected):
+            raise ValueError(f"Path.length must be {'n' if self.closed else '(n - 1)'} * ds "
+                             f"= {expected!r}, got {self.length!r}")
 
     @property
     def n(self) -> int:
@@ -265,6 +273,8 @@ def path_from_waypoints(waypoints: np.ndarray, ds: float = DEFAULT_DS,
 
     points = check_waypoints(waypoints)
     ds = _check_ds(ds)
+    if closed is not None and not isinstance(closed, (bool, np.bool_)):
+        raise ValueError(f"closed must be None, True or False, got {closed!r}")
     if not (is_real(min_length) and math.isfinite(min_length) and min_length >= 0.0):
         raise ValueError(f"min_length must be a finite number >= 0, got {min_length!r}")
     extent = float(np.max(np.abs(points - points[0]))) or 1.0

@@ -69,6 +69,8 @@ def test_circle_errors_match_closed_form():
     assert path.closed
     assert path.length == pytest.approx(2 * math.pi * radius, abs=1e-4)
     assert np.allclose(path.curvature, 1 / radius, atol=2e-3)
+    same = P.path_from_waypoints(P.circle_waypoints(radius, n=64)[:-1], closed=True)
+    assert same.closed and np.allclose(same.x, path.x, atol=1e-12)
     row = P.pack(path)
     assert row[P.PATH_TURN] == pytest.approx(2 * math.pi)
     rng = np.random.default_rng(1)
@@ -376,6 +378,10 @@ def test_other_bad_arguments():
         P.path_from_waypoints([[0, 0], [1, 0], [0, 0]])
     with pytest.raises(ValueError, match="radius must be"):
         P.circle_waypoints(radius=-1.0)
+    with pytest.raises(ValueError, match="closed must be None, True or False"):
+        P.path_from_waypoints([[0, 0], [1, 0]], closed="yes")
+    with pytest.raises(ValueError, match="Path.s must be i \\* ds"):
+        P.Path([0, 1, 2], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 1, 3], 1.0, 2.0)
     with pytest.raises(ValueError, match="path must be a Path"):
         P.pack(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="window_ahead must be"):
