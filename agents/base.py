@@ -29,11 +29,16 @@ def unwrap_env(env: Any) -> Any:
     adapter), or ValueError if there is none."""
     from diffdrive_gym.envs.base import TaskEnvMixin
 
-    inner = getattr(env, "venv", None)  # the SB3 adapter
-    for candidate in (env, getattr(env, "unwrapped", None), inner,
-                      getattr(inner, "unwrapped", None)):
+    candidate = env
+    for _ in range(32):  # SB3 wrappers (VecNormalize, VecMonitor, ...) chain through .venv
         if isinstance(candidate, TaskEnvMixin):
             return candidate
+        unwrapped = getattr(candidate, "unwrapped", None)
+        if isinstance(unwrapped, TaskEnvMixin):
+            return unwrapped
+        candidate = getattr(candidate, "venv", None)
+        if candidate is None:
+            break
     raise ValueError(f"env must be a diffdrive-gym env (or a wrapper of one), got {env!r}")
 
 

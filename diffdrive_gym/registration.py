@@ -6,9 +6,11 @@ ENV_ID = "DiffDriveLine-v0"
 MAX_EPISODE_STEPS = 400  # 20 s at the default control_dt = 0.05 s
 
 ENVS: dict[str, dict] = {
-    "DiffDriveLine-v0": {"module": "line_tracking", "cls": "LineTracking", "kwargs": {}},
+    "DiffDriveLine-v0": {"cls": "LineTracking", "kwargs": {}},
+    "DiffDrivePath-v0": {"cls": "PathFollowing", "kwargs": {}},
 }
-"""id -> where its single and vector env live and the kwargs that make the version."""
+"""id -> its env classes (``diffdrive_gym.envs.<cls>Env`` and ``<cls>VectorEnv``) and
+the constructor kwargs that make the version."""
 
 
 def register() -> None:
@@ -16,11 +18,10 @@ def register() -> None:
     for env_id, entry in ENVS.items():
         if env_id in gym.registry:
             continue
-        module = f"diffdrive_gym.envs.{entry['module']}"
         gym.register(
             id=env_id,
-            entry_point=f"{module}:{entry['cls']}Env",
-            vector_entry_point=f"{module}:{entry['cls']}VectorEnv",
+            entry_point=f"diffdrive_gym.envs:{entry['cls']}Env",
+            vector_entry_point=f"diffdrive_gym.envs:{entry['cls']}VectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=dict(entry["kwargs"]),
         )

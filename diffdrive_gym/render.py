@@ -273,10 +273,12 @@ class Renderer:
         self._trail.clear()
 
     def draw(self, pose: Sequence[float] | np.ndarray, wheel_angles: Sequence[float] | np.ndarray,
-             line_point: Sequence[float] | np.ndarray, line_heading: float, half_width: float,
-             wheel_radius: float, cross_track_error: float, speed: float,
+             line_point: Sequence[float] | np.ndarray | None = None,
+             line_heading: float | None = None, half_width: float = 0.6,
+             wheel_radius: float = 0.15, cross_track_error: float = 0.0, speed: float = 0.0,
              time: float | None = None, title: str | None = None, *,
-             wheel_thickness: float | None = None) -> np.ndarray | None:
+             wheel_thickness: float | None = None,
+             path_points: np.ndarray | None = None) -> np.ndarray | None:
         """Draw one frame centred on the robot and add its position to the trail.
 
         Args:
@@ -284,6 +286,7 @@ class Renderer:
             wheel_angles: (phi1, phi2), rad, the wheels' rotations about R.y.
             line_point: (x, y) m, a point on the line; line_heading: rad, its direction
                 (the chevrons on the line point this way).
+            path_points: instead of a line, the samples (n, 2) m of a path to draw.
             half_width: w, m, > 0 (hubs at -w R.y and +w R.y).
             wheel_radius: r, m, > 0 (the wheels are drawn 2r long).
             cross_track_error: m, speed: m/s, time: s (optional) - shown in the readout.
@@ -298,6 +301,15 @@ class Renderer:
         """
         pose = _vector("pose", pose, 3)
         wheel_angles = _vector("wheel_angles", wheel_angles, 2)
+        if path_points is not None:
+            path_points = np.asarray(path_points, dtype=np.float64)
+            if path_points.ndim != 2 or path_points.shape[1] != 2 or len(path_points) < 2 \
+                    or not np.all(np.isfinite(path_points)):
+                raise ValueError("path_points must be (n >= 2, 2) finite numbers, got shape "
+                                 f"{path_points.shape}")
+            line_point, line_heading = path_points[0], 0.0
+        elif line_point is None or line_heading is None:
+            raise ValueError("draw needs line_point and line_heading, or path_points")
         line_point = _vector("line_point", line_point, 2)
         if not np.all(np.isfinite(line_point)):
             raise ValueError(f"line_point must be finite, got {tuple(line_point)}")
@@ -326,13 +338,16 @@ class Renderer:
         canvas = self._canvas
         canvas.fill(BACKGROUND)
         self._draw_grid(canvas, centre)
-        line_visible = self._draw_line(canvas, centre, line_point, line_heading)
+        if path_points is not None:
+            line_visible = self._draw_path(canvas, centre, path_points)
+        else:
+            line_visible = self._draw_line(canvas, centre, line_point, line_heading)
         self._draw_trail(canvas, centre)
         if state_finite:
             self._draw_robot(canvas, centre, pose, wheel_angles, half_width, wheel_radius,
                              wheel_thickness)
         frame = self._downsample(canvas)
-        if not line_visible:
+        if not line_visible and path_points is None:
             self._draw_line_pointer(frame, centre, line_point, line_heading)
         self._draw_scale_bar(frame)
         self._draw_axes(frame)
@@ -414,6 +429,26 @@ class Renderer:
                                                                                     - normal)])
             pygame.draw.lines(canvas, LINE_COLOUR, False, self._to_canvas(arms, centre),
                               2 * self.supersample)
+        return True
+
+    def _draw_path(self, canvas: Any, centre: np.ndarray, points: np.ndarray) -> bool:
+        """The path's samples within view as a polyline, with a dot every 2 m of samples;
+        False if none is in view."""
+        half_x, half_y = self._half_view()
+        visible = (np.abs(points[:, 0] - centre[0]) <= half_x + 1.0) & \
+            (np.abs(points[:, 1] - centre[1]) <= half_y + 1.0)
+        if not visible.any():
+            return False
+        keep = visible | np.roll(visible, 1) | np.roll(visible, -1)
+        runs = np.split(np.arange(len(points)), np.flatnonzero(np.diff(keep.astype(int))) + 1)
+        for run in runs:
+            if len(run) >= 2 and keep[run[0]]:
+                self._pygame.draw.lines(canvas, LINE_COLOUR, False,
+                                        self._to_canvas(points[run], centre),
+                                        3 * self.supersample)
+        step = max(1, round(2.0 / max(np.hypot(*(points[1] - points[0])), 1e-9)))
+        for point in self._to_canvas(points[::step][visible[::step]], centre):
+            self._pygame.draw.circle(canvas, LINE_COLOUR, point, 3 * self.supersample)
         return True
 
     def _draw_trail(self, canvas: Any, centre: np.ndarray) -> None:

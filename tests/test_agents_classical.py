@@ -142,7 +142,7 @@ def test_ppo_is_imported_lazily(monkeypatch) -> None:
     fake = types.ModuleType("agents.ppo")
 
     class PPOAgent:
-        def __init__(self, **kwargs) -> None:
+        def __init__(self, env=None, **kwargs) -> None:
             self.kwargs = kwargs
 
     fake.PPOAgent = PPOAgent

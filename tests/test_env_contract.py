@@ -215,7 +215,7 @@ def test_terminates_off_the_line_and_says_why() -> None:
             break
     assert terminated and not truncated
     assert abs(info["cross_track_error"]) > 2.0
-    assert info["termination_reason"] == "cross_track_error"
+    assert env.termination_reasons[info["termination_reason"]] == "cross_track_error"
 
 
 def test_terminates_on_a_large_heading_error() -> None:
@@ -225,7 +225,7 @@ def test_terminates_on_a_large_heading_error() -> None:
         _, _, terminated, _, info = env.step(np.array([-0.6, 0.6], np.float32))  # spin left
         if terminated:
             break
-    assert terminated and info["termination_reason"] == "heading_error"
+    assert terminated and env.termination_reasons[info["termination_reason"]] == "heading_error"
     assert abs(info["heading_error"]) > math.pi / 2
 
 

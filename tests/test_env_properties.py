@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from diffdrive_gym import RobotParams, simulate
-from diffdrive_gym.envs import LineTrackingEnv
+from diffdrive_gym.envs import TERMINATION_REASONS, LineTrackingEnv
 from diffdrive_gym.layout import STATE_NAMES
 
 ENV_ID = "DiffDriveLine-v0"
@@ -108,7 +108,9 @@ def check_random_run(robot: dict, hub_force: str, pose: tuple, motor_constants: 
                      actions: list) -> None:
     """Make, reset and step one env; every observation finite and inside the space."""
     with time_limit(5):
-        env = LineTrackingEnv(params=robot, hub_force=hub_force)
+        given = (min(motor_constants), max(motor_constants))
+        env = LineTrackingEnv(params=robot, hub_force=hub_force, motor_constant_range=given,
+                              motor_constant_bounds=given)
         obs, info = env.reset(seed=0, options={"motor_constants": motor_constants,
                                                "initial_pose": pose})
     assert np.all(np.isfinite(obs)) and obs in env.observation_space
@@ -119,10 +121,11 @@ def check_random_run(robot: dict, hub_force: str, pose: tuple, motor_constants: 
         assert obs in env.observation_space, obs
         assert math.isfinite(reward) and 0.0 <= reward <= 1.0
         assert truncated is False
-        assert terminated == (info["termination_reason"] != "")
-        if info["termination_reason"] == "cross_track_error":
+        reason = env.termination_reasons[info["termination_reason"]]
+        assert terminated == (reason != "none")
+        if reason == "cross_track_error":
             assert abs(info["cross_track_error"]) > env.task.max_cross_track
-        if info["termination_reason"] == "heading_error":
+        if reason == "heading_error":
             assert abs(info["heading_error"]) > env.task.max_heading_error
         np.testing.assert_array_equal(obs[9:11], action)  # float32 actions, in range
 
@@ -169,7 +172,7 @@ def test_a_diverging_state_is_held_and_observed_finite() -> None:
     env.batch.states[0, STATE_NAMES.index("phi1_dot")] = 1e300  # forced: overflows in RK4
     held = env.batch.states[0].copy()
     obs, reward, terminated, _, info = env.step(np.array([0.5, 0.5], np.float32))
-    assert terminated and info["termination_reason"] == "non_finite_state"
+    assert terminated and TERMINATION_REASONS[info["termination_reason"]] == "non_finite_state"
     assert reward == 0.0
     assert np.all(np.isfinite(obs)) and obs in env.observation_space
     np.testing.assert_array_equal(env.batch.states[0], held)

@@ -104,21 +104,33 @@ def test_record_video_writes_a_playable_file(tmp_path) -> None:
         clip.close()
 
 
-def test_vector_env_renders_its_first_env() -> None:
+def test_vector_env_renders_one_frame_per_env() -> None:
     venv = gym.make_vec(ENV_ID, num_envs=3, render_mode="rgb_array")
     assert isinstance(venv, LineTrackingVectorEnv)
     assert venv.metadata["render_fps"] == pytest.approx(20.0)
-    venv.reset(seed=0, options=STRAIGHT)
+    venv.reset(seed=0, options=[STRAIGHT, {}, {}])
     start = venv.render()
-    assert_frame(start)
+    assert isinstance(start, tuple) and len(start) == 3
+    for frame in start:
+        assert_frame(frame)
     single = LineTrackingEnv(render_mode="rgb_array")
     single.reset(seed=0, options=STRAIGHT)
-    np.testing.assert_array_equal(start, single.render())  # env 0 = a single env
+    np.testing.assert_array_equal(start[0], single.render())  # env 0 = a single env
+    assert np.mean(np.any(start[1] != start[0], axis=2)) > 0.001  # env 1 starts elsewhere
     for _ in range(10):
         venv.step(np.tile(FORWARD, (3, 1)))
     moved = venv.render()
-    assert_frame(moved)
-    assert np.mean(np.any(moved != start, axis=2)) > 0.001
+    assert_frame(moved[0])
+    assert np.mean(np.any(moved[0] != start[0], axis=2)) > 0.001
+    venv.close()
+
+
+def test_vector_env_can_render_only_its_first_env() -> None:
+    venv = gym.make_vec(ENV_ID, num_envs=3, render_mode="rgb_array", render_envs="first")
+    venv.reset(seed=0)
+    frames = venv.render()
+    assert isinstance(frames, tuple) and len(frames) == 1
+    assert_frame(frames[0])
     venv.close()
 
 
@@ -126,8 +138,9 @@ def test_sb3_adapter_renders() -> None:
     venv = DiffDriveVecEnv(2, render_mode="rgb_array")
     venv.reset()
     images = venv.get_images()
-    assert len(images) == 1
-    assert_frame(images[0])
+    assert len(images) == 2
+    for image in images:
+        assert_frame(image)
     frame = venv.render(mode="rgb_array")
     assert frame is not None and frame.ndim == 3 and frame.shape[2] == 3
     venv.close()

@@ -20,8 +20,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from diffdrive_gym import paths as P
-from diffdrive_gym.envs.kernels import tracking_errors, wrap_angle
-from diffdrive_gym.envs.task import TASK_ARRAY_FIELDS, LineTask
+from diffdrive_gym.envs.references import LINE_HEADING, LINE_X, LINE_Y, line_errors, wrap_angle
+from diffdrive_gym.envs.slots import ERR_CROSS_TRACK, ERR_HEADING, N_ERRORS, N_MEMORY
+from diffdrive_gym.envs.task import LineTask
 
 DERANDOMIZED = settings(derandomize=True, max_examples=25, deadline=None, database=None)
 
@@ -119,10 +120,9 @@ def test_straight_line_errors_are_exact(waypoints):
 
 @pytest.mark.parametrize("line_heading", [0.0, 0.7, -2.5, math.pi])
 def test_straight_path_gives_the_line_tasks_errors(line_heading):
-    task = LineTask(line_heading=line_heading).to_array()
-    lx = task[TASK_ARRAY_FIELDS.index("line_x")]
-    ly = task[TASK_ARRAY_FIELDS.index("line_y")]
-    h = task[TASK_ARRAY_FIELDS.index("line_heading")]
+    task = LineTask(line_heading=line_heading)
+    geometry = task.new_geometry(np.random.default_rng(0), {})
+    lx, ly, h = geometry[LINE_X], geometry[LINE_Y], geometry[LINE_HEADING]
     path = P.path_from_waypoints([[lx, ly], [lx + 200 * math.cos(h), ly + 200 * math.sin(h)]])
     row = P.pack(path)
     params = np.ones(11)
@@ -133,11 +133,11 @@ def test_straight_path_gives_the_line_tasks_errors(line_heading):
         state = np.zeros(9)
         state[:3] = (lx + s * math.cos(h) - d * math.sin(h),
                      ly + s * math.sin(h) + d * math.cos(h), theta)
-        line = np.zeros(3)
-        tracking_errors(state, params, task, line)
+        line = np.zeros(N_ERRORS)
+        line_errors(state, params, geometry, np.zeros(N_MEMORY), line)
         j, out = errors(row, state[0], state[1], state[2], j)
-        assert out[P.PATH_CROSS_TRACK] == pytest.approx(line[0], abs=1e-12)
-        assert out[P.PATH_HEADING_ERROR] == pytest.approx(line[1], abs=1e-12)
+        assert out[P.PATH_CROSS_TRACK] == pytest.approx(line[ERR_CROSS_TRACK], abs=1e-12)
+        assert out[P.PATH_HEADING_ERROR] == pytest.approx(line[ERR_HEADING], abs=1e-12)
 
 
 def test_figure_eight_crossing_keeps_its_branch():

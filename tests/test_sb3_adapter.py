@@ -178,11 +178,12 @@ def test_get_attr_set_attr_env_method() -> None:
     assert venv.env_method("set_task", v_ref=1.5) == [None] * 32
     assert venv.get_attr("task")[0].v_ref == 1.5
     assert venv.env_is_wrapped(gym.Wrapper) == [False] * 32
-    with pytest.raises(ValueError, match="indices"):
-        venv.set_attr("motor_constant_range", (0.9, 1.1), indices=[0])
     with pytest.raises(ValueError, match="motor_constant_range"):
         venv.set_attr("motor_constant_range", (1.2, 1.1))
     assert venv.get_attr("motor_constant_range")[0] == (0.9, 1.1)
+    venv.set_attr("motor_constant_range", (1.0, 1.0), indices=[1, 2])  # per env
+    assert venv.get_attr("motor_constant_range", indices=[0, 1, 2, 3]) == [
+        (0.9, 1.1), (1.0, 1.0), (1.0, 1.0), (0.9, 1.1)]
 
 
 # ------------------------------------------------------- VecMonitor, VecNormalize

@@ -21,6 +21,7 @@ import pytest
 import diffdrive_gym
 from agents import make_agent
 from agents.ppo import PPOAgent, shipped_policy_files
+from diffdrive_gym.envs import OBSERVATION_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -53,7 +54,10 @@ def test_training_writes_a_loadable_model_and_statistics(tiny_run: Path) -> None
     summary = json.loads((tiny_run / "train_summary.json").read_text())
     assert summary["timesteps"] >= 4096 and summary["n_envs"] == 8 and summary["seed"] == 3
     assert summary["steps_per_s"] > 0
-    agent = PPOAgent(tiny_run / "model.zip")  # statistics found beside the model
+    trained_on = json.loads((tiny_run / "model.json").read_text())
+    assert trained_on["env_id"] == diffdrive_gym.ENV_ID
+    assert trained_on["observation_names"] == list(OBSERVATION_NAMES)
+    agent = PPOAgent(model_path=tiny_run / "model.zip")  # statistics found beside it
     env = gym.make(diffdrive_gym.ENV_ID)
     obs, _ = env.reset(seed=0)
     action = agent.act(obs)
@@ -159,6 +163,17 @@ def test_shipped_policy_loads_from_an_installed_package(tmp_path: Path) -> None:
 
 def test_ppo_agent_rejects_missing_files(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="model_path"):
-        PPOAgent(tmp_path / "nothing.zip")
+        PPOAgent(model_path=tmp_path / "nothing.zip")
     with pytest.raises(ValueError, match="stats_path"):
-        PPOAgent(shipped_policy_files()[0], tmp_path / "nothing.pkl")
+        PPOAgent(model_path=shipped_policy_files()[0], stats_path=tmp_path / "nothing.pkl")
+
+
+def test_ppo_agent_refuses_an_env_it_was_not_trained_on() -> None:
+    """The shipped line policy reads its training env from the JSON beside it."""
+    make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID))  # the env it was trained on
+    with pytest.raises(ValueError, match="v_ref"):
+        make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID, v_ref=1.5))
+    with pytest.raises(ValueError, match="another task"):
+        make_agent("ppo", env=gym.make("DiffDrivePath-v0"))
+    with pytest.raises(ValueError, match="come from the env"):
+        make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID), v_ref=2.0)

@@ -321,7 +321,8 @@ def test_bad_vector_actions_and_options_raise_and_change_nothing() -> None:
             venv.step(action)
     for options, field in [({"motor_constants": (1.0, -1.0)}, "motor_constants"),
                            ({"initial_pose": (0.0, 0.0)}, "initial_pose"),
-                           ({"reset_mask": np.ones(3, bool)}, "reset_mask")]:
+                           ({"reset_mask": np.ones(2, bool)}, "reset_mask"),
+                           ({"reset_mask": np.zeros(3, bool)}, "reset_mask")]:
         with pytest.raises(ValueError, match=field):
             venv.reset(options=options)
     actions = np.full((3, 2), 0.5, np.float32)
@@ -350,7 +351,7 @@ def test_restart_rows_draws_the_next_episode_of_those_envs() -> None:
 
 
 def test_motor_constant_range_applies_from_the_next_episodes() -> None:
-    venv = LineTrackingVectorEnv(16, max_episode_steps=3)
+    venv = LineTrackingVectorEnv(16, max_episode_steps=3, motor_constant_bounds=(0.7, 1.1))
     assert venv.motor_constant_range == (0.95, 1.05)
     _, infos = venv.reset(seed=0)
     substeps = venv.batch.n_substeps
@@ -365,7 +366,7 @@ def test_motor_constant_range_applies_from_the_next_episodes() -> None:
     _, _, _, _, step_infos = venv.step(np.zeros((16, 2), np.float32))
     for constants in (step_infos["motor_constants"], venv.reset()[1]["motor_constants"]):
         assert np.all((constants >= 0.7) & (constants <= 0.8))
-    assert venv.batch.n_substeps >= substeps
+    assert venv.batch.n_substeps == substeps  # fixed from motor_constant_bounds
 
 
 def test_set_task_validates_and_keeps_the_old_task_on_error() -> None:

@@ -6,6 +6,8 @@
 
 from diffdrive_gym.envs.env import DiffDriveEnv
 from diffdrive_gym.envs.line_tracking import LineTrackingEnv, LineTrackingVectorEnv
+from diffdrive_gym.envs.path_following import PathFollowingEnv, PathFollowingVectorEnv
+from diffdrive_gym.envs.path_task import PathTask
 from diffdrive_gym.envs.task import (
     OBSERVATION_NAMES,
     TERMINATION_REASONS,
@@ -17,6 +19,7 @@ from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
 
 __all__ = [
     "OBSERVATION_NAMES", "TERMINATION_REASONS", "DiffDriveEnv", "DiffDriveVectorEnv",
-    "LineTask", "LineTrackingEnv", "LineTrackingVectorEnv", "ObservationTerm", "RewardTerm",
-    "TerminationTerm", "TrackingTask",
+    "LineTask", "LineTrackingEnv", "LineTrackingVectorEnv", "ObservationTerm",
+    "PathFollowingEnv", "PathFollowingVectorEnv", "PathTask", "RewardTerm", "TerminationTerm",
+    "TrackingTask",
 ]

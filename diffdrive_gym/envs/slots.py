@@ -5,10 +5,11 @@ Every task shares this layout, so a term written for one task works in another:
 - ``settings`` (N_SETTINGS,) float64, one row for the whole env: ``SET_*``.
 - ``errors`` (n, N_ERRORS) float64, what the reference geometry says about each robot
   after each step: ``ERR_*`` (cross-track error m, left of the reference > 0; heading
-  error rad in [-pi, pi); forward speed m/s; progress m along the reference; the
+  error rad in [-pi, pi); progress m along the reference; forward speed m/s; the
   reference's curvature 1/m at the robot and at ``N_PREVIEW`` distances ahead).
 - ``memory`` (n, N_MEMORY) float64, what the env keeps between steps: ``MEM_*`` (the
-  cross-track integral m s, the previous applied actions, the reference's search index).
+  cross-track integral m s, the previous applied actions, the reference's search index,
+  whether the reference has matched the robot since the reset, and the progress there).
 
 :mod:`diffdrive_gym.codegen` emits these names into the generated module
 (``SLOT_CONSTANTS``); kernels import them from here.
@@ -19,12 +20,13 @@ N_SETTINGS = 5
 SETTING_NAMES = ("control_dt", "v_max", "v_ref", "observation_bound", "integral_limit")
 
 N_PREVIEW = 3
-(ERR_CROSS_TRACK, ERR_HEADING, ERR_SPEED, ERR_PROGRESS, ERR_CURVATURE,
+(ERR_CROSS_TRACK, ERR_HEADING, ERR_PROGRESS, ERR_SPEED, ERR_CURVATURE,
  ERR_PREVIEW_0, ERR_PREVIEW_1, ERR_PREVIEW_2) = range(5 + N_PREVIEW)
 N_ERRORS = 5 + N_PREVIEW
 
-MEM_INTEGRAL, MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2, MEM_REFERENCE_INDEX = range(4)
-N_MEMORY = 4
+(MEM_INTEGRAL, MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2, MEM_REFERENCE_INDEX,
+ MEM_REFERENCE_STARTED, MEM_PROGRESS_ORIGIN) = range(6)
+N_MEMORY = 6
 
 ACT_1, ACT_2 = range(2)
 """The two components of an action row (motor 1, motor 2)."""

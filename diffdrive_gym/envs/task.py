@@ -160,7 +160,12 @@ class TrackingTask:
     # The parts ---------------------------------------------------------------------------
 
     def observation_terms(self) -> tuple[ObservationTerm, ...]:
-        """The observation, one term per component, in order."""
+        """The observation, one term per component, in order: the task's own terms, then
+        ``extra_observations``."""
+        return (*self.own_observation_terms(), *self.extra_observations)
+
+    def own_observation_terms(self) -> tuple[ObservationTerm, ...]:
+        """The task's own observation terms (subclasses extend these)."""
         return (
             ObservationTerm("cross_track_error", terms.cross_track_error,
                             {"scale": CROSS_TRACK_SCALE}, "e / 0.5 m", terms.scaled),
@@ -185,7 +190,6 @@ class TrackingTask:
             ObservationTerm("cross_track_integral", terms.cross_track_integral,
                             {"scale": INTEGRAL_SCALE}, "int e dt / 1 m s, within +-2 m s",
                             terms.scaled),
-            *self.extra_observations,
         )
 
     def reward_terms(self) -> tuple[RewardTerm, ...]:
