@@ -38,6 +38,12 @@ SPEED_WIDTH = 0.25  # of v_ref, r_speed = exp(-((v - v_ref) / (0.25 v_ref))^2)
 NONE, NON_FINITE_NAME = "none", "non_finite_state"
 
 
+class UnknownSettingError(TypeError, ValueError):
+    """An argument that names no setting: a ValueError like every bad input here, and the
+    TypeError Python raises for an unexpected keyword argument (clients such as TorchRL
+    probe optional keyword arguments and catch that)."""
+
+
 def _pair(name: str, value: Any, check=positive_number) -> tuple[float, float]:
     bounds = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else (value,)
     if len(bounds) != 2:
@@ -154,7 +160,9 @@ class TrackingTask:
         fields = [f.name for f in dataclasses.fields(self)]
         unknown = sorted(set(changes) - set(fields))
         if unknown:
-            raise ValueError(f"unknown task setting(s) {unknown}; settings: {fields}")
+            raise UnknownSettingError(
+                f"got an unexpected keyword argument {unknown[0]!r}: not a setting of "
+                f"{type(self).__name__} (unknown: {unknown}); settings: {fields}")
         return dataclasses.replace(self, **changes)
 
     # The parts ---------------------------------------------------------------------------
@@ -250,9 +258,10 @@ class TrackingTask:
             lo, hi = self.motor_constant_bounds
             if np.any((k < lo) | (k > hi)):
                 raise ValueError(
-                    f"options['motor_constants'] must lie in motor_constant_bounds {(lo, hi)} "
-                    f"(N m/A), got {options['motor_constants']!r}; make the env with "
-                    f"motor_constant_bounds=({min(lo, *k)}, {max(hi, *k)}) to allow it"
+                    f"options['motor_constants'] {options['motor_constants']!r} (N m/A) lies "
+                    f"outside the range the env was made for, motor_constant_bounds "
+                    f"{(lo, hi)} (it fixes the RK4 substeps); to widen it, make the env with "
+                    f"motor_constant_bounds=({min(lo, *k)}, {max(hi, *k)})"
                 )
             checked["motor_constants"] = k
         if "initial_pose" in options:

@@ -20,9 +20,15 @@ RENDER_ENVS = ("all", "first")
 
 
 def _masked(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
-    """Gymnasium's vector info layout: each key beside a boolean ``_key`` mask."""
+    """Gymnasium's vector info layout (``VectorEnv._add_info``): each key beside a boolean
+    ``_key`` mask, values zero (None in object arrays) where the mask is False."""
     out: dict[str, Any] = {}
+    everywhere = bool(mask.all())
     for key, value in info.items():
+        if isinstance(value, dict):
+            value = _masked(value, mask)
+        elif not everywhere:
+            value[~mask] = None if value.dtype == object else 0
         out[key] = value
         out[f"_{key}"] = mask.copy()
     return out
@@ -152,8 +158,10 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
         ended = terminated | truncated
         if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
             done = np.flatnonzero(ended)
-            final = {"final_obs": batch.obs.copy(), "final_info": self._infos(ended)}
-            final["final_obs"][~ended] = 0.0
+            final_obs = np.empty(self.num_envs, dtype=object)
+            for j in done:
+                final_obs[j] = batch.obs[j].copy()
+            final = {"final_obs": final_obs, "final_info": batch.infos(slice(None))}
             self.restart(done)
             infos = {**self._infos(self._all_true), **_masked(final, ended)}
             return batch.obs.copy(), reward, terminated, truncated, infos
@@ -207,8 +215,13 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
         self.batch.set_task(rows, **changes)
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
-        """Call method ``name`` (or read attribute ``name``) once for the batch; the result
-        repeated per env."""
+        """One result per env, as ``SyncVectorEnv.call``: ``render`` gives each env's frame,
+        a task setting each env's value; another method is called once for the batch (or
+        an attribute read) and its result repeated per env."""
+        if name == "render":
+            return self.render()
+        if name in self.task.EPISODE_SETTINGS and not args and not kwargs:
+            return self.get_attr(name)
         attribute = getattr(self, name)
         result = attribute(*args, **kwargs) if callable(attribute) else attribute
         return tuple(result for _ in range(self.num_envs))
