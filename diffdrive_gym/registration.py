@@ -2,12 +2,22 @@
 
 import gymnasium as gym
 
+from diffdrive_gym.envs.task import ACTION_RATE_WEIGHT_V1, LOW_COST_ROBOT
+
 ENV_ID = "DiffDriveLine-v0"
 MAX_EPISODE_STEPS = 400  # 20 s at the default control_dt = 0.05 s
 
 ENVS: dict[str, dict] = {
     "DiffDriveLine-v0": {"cls": "LineTracking", "kwargs": {}},
+    "DiffDriveLine-v1": {"cls": "LineTracking",
+                         "kwargs": {"action_rate_weight": ACTION_RATE_WEIGHT_V1}},
+    "DiffDriveLineRandomized-v1": {"cls": "LineTracking", "kwargs": {
+        "action_rate_weight": ACTION_RATE_WEIGHT_V1, **LOW_COST_ROBOT}},
     "DiffDrivePath-v0": {"cls": "PathFollowing", "kwargs": {}},
+    "DiffDrivePath-v1": {"cls": "PathFollowing",
+                         "kwargs": {"action_rate_weight": ACTION_RATE_WEIGHT_V1}},
+    "DiffDrivePathRandomized-v1": {"cls": "PathFollowing", "kwargs": {
+        "action_rate_weight": ACTION_RATE_WEIGHT_V1, **LOW_COST_ROBOT}},
 }
 """id -> its env classes (``diffdrive_gym.envs.<cls>Env`` and ``<cls>VectorEnv``) and
 the constructor kwargs that make the version."""

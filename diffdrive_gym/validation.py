@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any, TypeVar
 
 import numpy as np
@@ -71,8 +71,38 @@ def finite_vector(name: str, value: Any, length: int) -> np.ndarray:
     return vector
 
 
+def nonnegative_integer(name: str, value: Any) -> int:
+    """``value`` as an int if it is an integer >= 0 (bool excluded), else ValueError."""
+    return positive_integer(name, value, minimum=0)
+
+
 def positive_integer(name: str, value: Any, minimum: int = 1) -> int:
     """``value`` as an int if it is an integer >= ``minimum`` (bool excluded), else ValueError."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+class FrozenMapping(Mapping[str, Any]):
+    """An immutable, hashable, ordered mapping (for settings held by frozen dataclasses)."""
+
+    def __init__(self, items: Mapping[str, Any] | None = None) -> None:
+        self._items = dict(items or {})
+
+    def __getitem__(self, key: str) -> Any:
+        return self._items[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._items.items()))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Mapping) and list(self.items()) == list(other.items())
+
+    def __repr__(self) -> str:
+        return repr(self._items)

@@ -177,7 +177,8 @@ def task_kernels(task: TrackingTask, hub_force: str) -> TaskKernels:
         reference = task.reference
         functions: list[Callable | str] = [
             core.rk4_step, step.clip, *reference.helpers, reference.errors,
-            *_functions(task), *generated, step.measure, step.observe_rows, step.step_batch,
+            *_functions(task), *generated, step.measure, step.next_uniform,
+            step.next_gaussian, step.sense, step.delayed, step.observe_rows, step.step_batch,
         ]
         module = load_kernels(hub_force, functions, {**SLOT_CONSTANTS, **constants})
         _compiled[key] = TaskKernels(

@@ -13,6 +13,7 @@ happened before.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -25,11 +26,20 @@ from diffdrive_gym.envs.slots import (
     ERR_HEADING,
     ERR_PROGRESS,
     ERR_SPEED,
+    MEM_DELAY,
     N_ERRORS,
     N_MEMORY,
 )
 from diffdrive_gym.envs.task import TrackingTask
-from diffdrive_gym.layout import N_STATES, P_K1, P_K2, S_THETA, S_X, check_hub_force
+from diffdrive_gym.layout import (
+    N_STATES,
+    P_K1,
+    P_K2,
+    PARAMETER_NAMES,
+    S_THETA,
+    S_X,
+    check_hub_force,
+)
 from diffdrive_gym.params import RobotParams
 
 _POSE = slice(S_X, S_THETA + 1)
@@ -59,14 +69,15 @@ class RobotBatch:
         self.states = np.zeros((n, N_STATES))
         self.params = np.tile(params.to_array(), (n, 1))
         self.geometry = np.zeros((n, task.reference.geometry_length))
-        self.memory = np.zeros((n, N_MEMORY))
+        self.memory = np.zeros((n, N_MEMORY + 2 * task.max_action_delay))
+        self.noise = np.zeros(n, dtype=np.uint64)
         self.obs = np.zeros((n, len(self.kernels.observation_names)), dtype=np.float32)
         self.reward = np.zeros(n)
         self.reward_terms = np.zeros((n, len(self.kernels.reward_names)))
         self.status = np.zeros(n, dtype=np.int64)
         self.errors = np.zeros((n, N_ERRORS))
         self.elapsed = np.zeros(n, dtype=np.int64)
-        self.n_substeps = self._substeps(task.motor_constant_bounds)
+        self.n_substeps = self._substeps(task)
         self._all_active = np.ones(n, dtype=np.bool_)
 
     def __getstate__(self) -> dict[str, Any]:
@@ -78,13 +89,16 @@ class RobotBatch:
         self.__dict__.update(state)
         self.kernels = task_kernels(self.task, self.hub_force)
 
-    def _substeps(self, bounds: tuple[float, float]) -> int:
-        """Substeps for every (K1, K2) in ``bounds``: its four corners bound the poles."""
-        lo, hi = bounds
-        corners = np.array([(k1, k2) for k1 in (lo, hi) for k2 in (lo, hi)])
+    def _substeps(self, task: TrackingTask) -> int:
+        """Substeps for every robot the task may draw or be given: the corners of
+        ``motor_constant_bounds`` and ``param_ranges`` bound the poles."""
+        ranges = {"K1": task.motor_constant_bounds, "K2": task.motor_constant_bounds,
+                  **task.param_ranges}
+        columns = [PARAMETER_NAMES.index(name) for name in ranges]
+        corners = np.array(list(itertools.product(*ranges.values())))
         rows = np.tile(self.params_nominal.to_array(), (len(corners), 1))
-        rows[:, _MOTOR_CONSTANTS] = corners
-        return core.stable_substeps(rows, self.task.control_dt, self.task.v_max, self.hub_force)
+        rows[:, columns] = corners
+        return core.stable_substeps(rows, task.control_dt, task.v_max, self.hub_force)
 
     @property
     def task(self) -> TrackingTask:
@@ -126,10 +140,20 @@ class RobotBatch:
         heading = rng.uniform(-task.start_heading, task.start_heading)
         self.geometry[j] = task.new_geometry(rng, options)
         pose = task.start_pose(self.geometry[j], offset, heading)
+        self.memory[j] = 0.0
+        # Realism draws come last, and only when asked for, so a plain task's episodes
+        # use the generator exactly as before.
+        delay = task.action_delay
+        if isinstance(delay, tuple):
+            delay = int(rng.integers(delay[0], delay[1] + 1))
+        self.memory[j, MEM_DELAY] = delay
+        if any(value > 0 for value in task.observation_noise.values()):
+            self.noise[j] = rng.integers(0, 2**63, dtype=np.uint64)
+        for name, (lo, hi) in task.param_ranges.items():
+            self.params[j, PARAMETER_NAMES.index(name)] = rng.uniform(lo, hi)
         self.params[j, _MOTOR_CONSTANTS] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
         self.states[j, _POSE] = options.get("initial_pose", pose)
-        self.memory[j] = 0.0
         self.reward[j] = 0.0
         self.reward_terms[j] = 0.0
         self.status[j] = 0
@@ -138,8 +162,8 @@ class RobotBatch:
     def observe(self, rows: np.ndarray) -> None:
         """Recompute errors and observations of ``rows`` (int64 indices) after resets."""
         self.kernels.module.observe_rows(self.states, self.params, self.settings, self.q,
-                                         self.geometry, self.memory, self.obs, self.errors,
-                                         rows)
+                                         self.geometry, self.memory, self.noise, self.obs,
+                                         self.errors, rows)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the ``active`` robots (bool (n,), default all) one control period with
@@ -150,7 +174,7 @@ class RobotBatch:
             raise ValueError(f"actions must have shape {(self.n, 2)}, got {actions.shape}")
         code = self.kernels.module.step_batch(
             self.states, actions, self.params, self.settings, self.q, self.geometry,
-            self.n_substeps, self.memory, self.obs, self.reward, self.reward_terms,
+            self.n_substeps, self.memory, self.noise, self.obs, self.reward, self.reward_terms,
             self.status, self.errors, self.elapsed,
             self._all_active if active is None else active,
         )

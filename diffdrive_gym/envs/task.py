@@ -22,7 +22,15 @@ import numpy as np
 from diffdrive_gym.envs import references, terms
 from diffdrive_gym.envs.slots import N_SETTINGS, SETTING_NAMES
 from diffdrive_gym.envs.terms import ObservationTerm, RewardTerm, TerminationTerm
-from diffdrive_gym.validation import finite_number, finite_vector, positive_number
+from diffdrive_gym.layout import PARAMETER_NAMES
+from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import (
+    FrozenMapping,
+    finite_number,
+    finite_vector,
+    nonnegative_integer,
+    positive_number,
+)
 
 OBSERVATION_BOUND = 10.0
 """Every observation component is clipped to [-10, 10]; in normal driving |.| < ~2."""
@@ -36,6 +44,34 @@ TRACK_LENGTH = 0.05  # m, r_track = exp(-|e| / 0.05)
 SPEED_WIDTH = 0.25  # of v_ref, r_speed = exp(-((v - v_ref) / (0.25 v_ref))^2)
 
 NONE, NON_FINITE_NAME = "none", "non_finite_state"
+
+NOISE_QUANTITIES = ("cross_track_error", "heading_error", "wheel_rates", "currents")
+"""What the robot measures, as ``observation_noise`` names it."""
+NOISE_UNITS = {"cross_track_error": "m", "heading_error": "rad", "wheel_rates": "rad/s",
+               "currents": "A"}
+
+
+ACTION_RATE_WEIGHT_V1 = 0.5
+"""The v1 tasks' action-rate penalty weight: a policy that flips its commands by 0.34
+every step (the v0 PPO's limit cycle) loses about 8 % of its reward."""
+
+LOW_COST_ROBOT: dict[str, Any] = {
+    "observation_noise": {
+        "cross_track_error": 0.01,   # m: a camera or line sensor resolves about 1 cm
+        "heading_error": 0.0087,     # rad: 0.5 degree, a filtered IMU / compass heading
+        "wheel_rates": 0.13,         # rad/s: 1 % of the 13.3 rad/s cruise rate (v_ref / r),
+                                     # what a 1024-count encoder resolves over 50 ms
+        "currents": 1.0,             # A: about 1 % of a +-100 A hall-effect current sensor
+    },
+    "action_delay": (0, 1),          # control steps: a command may wait one 50 ms cycle
+    "param_ranges": {
+        "m_b": (40.0, 60.0),         # kg: +-20 % payload / battery
+        "Izz": (3.5, 6.5),           # kg m^2: +-30 %, where the payload sits
+        "d": (0.0, 0.1),             # m: centre of mass up to 10 cm ahead of the axle
+    },
+    "motor_constant_range": (0.9, 1.1),  # +-10 % motor spread (cheap motors, wear)
+}
+"""The ``*Randomized-v1`` settings: what a low-cost robot's sensors, bus and build give."""
 
 
 class UnknownSettingError(TypeError, ValueError):
@@ -82,6 +118,20 @@ class TrackingTask:
             (adding up to at most 1).
         effort_weight: the effort penalty's weight, in [0, 1].
         action_rate_weight: the action-rate penalty's weight, in [0, 1] (0: no term).
+        observation_noise: standard deviations of Gaussian sensor noise, per measured
+            quantity in physical units: ``cross_track_error`` m, ``heading_error`` rad,
+            ``wheel_rates`` rad/s (each encoder), ``currents`` A (each motor). Drawn per
+            step from a generator per robot seeded from the env's RNG at reset; the speed,
+            yaw rate and the env-kept cross-track integral are computed from the measured
+            values. Rewards and terminations see the truth. Default: none.
+        action_delay: control steps between a command and its application: an int k, or
+            (lo, hi) drawn uniformly per episode; the first k steps of an episode apply
+            zero volts. The previous-action observations report what was commanded.
+        encoder_resolution: ticks per wheel revolution (0: ideal rates): the wheel rates
+            are then the change of the quantised encoder counts over a control step.
+        param_ranges: ``{field: (lo, hi)}`` for RobotParams fields other than K1, K2
+            (those follow ``motor_constant_range``), drawn uniformly per episode around the
+            nominal robot; the RK4 substeps are fixed from the worst corner.
         extra_observations, extra_rewards, extra_terminations: more terms, appended to
             the task's own.
     """
@@ -99,6 +149,11 @@ class TrackingTask:
     heading_weight: float = 0.3
     effort_weight: float = 0.1
     action_rate_weight: float = 0.0
+    observation_noise: Mapping[str, float] = dataclasses.field(default_factory=FrozenMapping)
+    action_delay: int | tuple[int, int] = 0
+    encoder_resolution: int = 0
+    param_ranges: Mapping[str, tuple[float, float]] = dataclasses.field(
+        default_factory=FrozenMapping)
     extra_observations: tuple[ObservationTerm, ...] = ()
     extra_rewards: tuple[RewardTerm, ...] = ()
     extra_terminations: tuple[TerminationTerm, ...] = ()
@@ -108,7 +163,7 @@ class TrackingTask:
     EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
         "motor_constant_range", "start_offset", "start_heading", "v_ref", "max_cross_track",
         "max_heading_error", "track_weight", "heading_weight", "effort_weight",
-        "action_rate_weight",
+        "action_rate_weight", "observation_noise", "encoder_resolution",
     )
     """Settings that may change between episodes (``set_attr``); the others are fixed
     when the env is made (they decide the compiled step or the substep count)."""
@@ -146,11 +201,66 @@ class TrackingTask:
         if self.start_heading >= self.max_heading_error:
             raise ValueError(f"start_heading must be < max_heading_error="
                              f"{self.max_heading_error}, got {self.start_heading!r}")
+        self._check_realism()
         self._set("extra_observations",
                   _terms("extra_observations", self.extra_observations, ObservationTerm))
         self._set("extra_rewards", _terms("extra_rewards", self.extra_rewards, RewardTerm))
         self._set("extra_terminations",
                   _terms("extra_terminations", self.extra_terminations, TerminationTerm))
+
+    def _check_realism(self) -> None:
+        noise = self.observation_noise
+        if not isinstance(noise, Mapping):
+            raise ValueError(f"observation_noise must be a dict {{quantity: std}}, got {noise!r}")
+        unknown = sorted(map(str, set(noise) - set(NOISE_QUANTITIES)))
+        if unknown:
+            raise ValueError(f"observation_noise has unknown quantities {unknown}; measured "
+                             f"quantities: {list(NOISE_QUANTITIES)}")
+        checked = {}
+        for name in NOISE_QUANTITIES:
+            if name in noise:
+                value = finite_number(f"observation_noise[{name!r}]", noise[name])
+                if value < 0:
+                    raise ValueError(f"observation_noise[{name!r}] must be >= 0 (a standard "
+                                     f"deviation in {NOISE_UNITS[name]}), got {value!r}")
+                checked[name] = value
+        self._set("observation_noise", FrozenMapping(checked))
+        delay = self.action_delay
+        bounds = tuple(delay) if isinstance(delay, (tuple, list)) else (delay, delay)
+        if len(bounds) != 2:
+            raise ValueError(f"action_delay must be an int >= 0 or (lo, hi), got {delay!r}")
+        lo, hi = (nonnegative_integer("action_delay", b) for b in bounds)
+        if lo > hi:
+            raise ValueError(f"action_delay must have lo <= hi, got {delay!r}")
+        self._set("action_delay", lo if lo == hi and not isinstance(delay, (tuple, list))
+                  else (lo, hi))
+        self._set("encoder_resolution",
+                  nonnegative_integer("encoder_resolution", self.encoder_resolution))
+        ranges = self.param_ranges
+        if not isinstance(ranges, Mapping):
+            raise ValueError(f"param_ranges must be a dict {{field: (lo, hi)}}, got {ranges!r}")
+        allowed = [name for name in PARAMETER_NAMES if name not in ("K1", "K2")]
+        unknown = sorted(map(str, set(ranges) - set(allowed)))
+        if unknown:
+            raise ValueError(f"param_ranges has unknown field(s) {unknown} (K1, K2 follow "
+                             f"motor_constant_range); fields: {allowed}")
+        checked_ranges = {}
+        for name in (n for n in PARAMETER_NAMES if n in ranges):
+            lo_p, hi_p = _pair(f"param_ranges[{name!r}]", ranges[name], finite_number)
+            for value in (lo_p, hi_p):
+                try:
+                    RobotParams(**{name: value})
+                except ValueError as error:
+                    raise ValueError(f"param_ranges[{name!r}] = {ranges[name]!r} admits an "
+                                     f"invalid robot: {error}") from None
+            checked_ranges[name] = (lo_p, hi_p)
+        self._set("param_ranges", FrozenMapping(checked_ranges))
+
+    @property
+    def max_action_delay(self) -> int:
+        """The longest action delay (control steps) the task may draw."""
+        delay = self.action_delay
+        return delay[1] if isinstance(delay, tuple) else delay
 
     def _set(self, name: str, value: Any) -> None:
         object.__setattr__(self, name, value)
@@ -234,8 +344,12 @@ class TrackingTask:
 
     def settings_array(self) -> np.ndarray:
         """The ``settings`` row of the compiled step, (N_SETTINGS,) float64."""
+        noise = self.observation_noise
         values = {"control_dt": self.control_dt, "v_max": self.v_max, "v_ref": self.v_ref,
-                  "observation_bound": OBSERVATION_BOUND, "integral_limit": INTEGRAL_LIMIT}
+                  "observation_bound": OBSERVATION_BOUND, "integral_limit": INTEGRAL_LIMIT,
+                  "noise_on": float(any(v > 0 for v in noise.values())),
+                  "encoder_ticks": float(self.encoder_resolution),
+                  **{f"noise_{name}": noise.get(name, 0.0) for name in NOISE_QUANTITIES}}
         row = np.array([values[name] for name in SETTING_NAMES])
         assert row.shape == (N_SETTINGS,)
         return row

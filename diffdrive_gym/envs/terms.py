@@ -44,7 +44,7 @@ from diffdrive_gym.envs.slots import (
     SET_V_REF,
 )
 from diffdrive_gym.layout import P_R, P_W, S_I1, S_I2, S_PHI1_DOT, S_PHI2_DOT
-from diffdrive_gym.validation import finite_number
+from diffdrive_gym.validation import FrozenMapping, finite_number
 
 Decoder = Callable[[float, Mapping[str, float], float, float], float]
 """decode(value, params, v_ref, wheel_radius) -> the quantity in SI units."""
@@ -52,29 +52,8 @@ Decoder = Callable[[float, Mapping[str, float], float, float], float]
 REWARD_KINDS = ("gate", "sum", "penalty")
 
 
-class TermParams(Mapping[str, float]):
-    """A term's own settings: an immutable, hashable, ordered mapping name -> float."""
-
-    def __init__(self, items: Mapping[str, float] | None = None) -> None:
-        self._items = dict(items or {})
-
-    def __getitem__(self, key: str) -> float:
-        return self._items[key]
-
-    def __iter__(self):
-        return iter(self._items)
-
-    def __len__(self) -> int:
-        return len(self._items)
-
-    def __hash__(self) -> int:
-        return hash(tuple(self._items.items()))
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, Mapping) and list(self.items()) == list(other.items())
-
-    def __repr__(self) -> str:
-        return repr(self._items)
+TermParams = FrozenMapping
+"""A term's own settings: an immutable, hashable, ordered mapping name -> float."""
 
 
 def _check_term(term: Any) -> None:
