@@ -1,0 +1,373 @@
+"""The controllers as a dependency-free C99 header, ``diffdrive_controllers.h``.
+
+``controllers_header(policy, hub_force)`` returns the text of a header-only C99 file
+(``<math.h>`` only) with
+
+- the line task's observation encoding, ``diffdrive_line_observation``: the 12 float32
+  components of ``DiffDriveLine-v0``'s observation from measurements in SI units, the
+  same arithmetic as the env's compiled ``observe`` kernel (``diffdrive_gym/envs/
+  kernels.py``), its scales and bound written from ``diffdrive_gym/envs/task.py``;
+- the LQR agent (``agents.lqr.LQRAgent`` with its default settings for ``hub_force``):
+  gains, operating point and anti-windup baked in as ``static const double``, its two
+  integrators in a ``diffdrive_lqr_state`` struct;
+- the PPO policy (:class:`agents.policy_weights.PolicyWeights`): VecNormalize's mean,
+  scale and clip, the MLP's weights and the action clip baked in as ``static const``
+  arrays, evaluated with plain loops and no allocation by ``diffdrive_ppo_act``.
+
+Every number is printed so that it round-trips exactly (17 significant digits for
+doubles, the shortest round-tripping form for float32 weights).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.policy_weights import Layer, PolicyWeights
+from diffdrive_gym.envs import task as line_task
+from diffdrive_gym.export_c import c_double
+from diffdrive_gym.layout import check_hub_force
+
+EXPECTED_OBSERVATION = (
+    "cross_track_error", "sin_heading_error", "cos_heading_error", "speed_error", "yaw_rate",
+    "wheel_rate_1", "wheel_rate_2", "current_1", "current_2", "previous_action_1",
+    "previous_action_2", "cross_track_integral",
+)
+"""The observation ``diffdrive_line_observation`` encodes; generation fails if the env's
+``OBSERVATION_NAMES`` differ (so the C encoder cannot silently drift from the env)."""
+
+
+def c_float(value: float) -> str:
+    """The shortest C float literal that round-trips ``float32(value)``."""
+    single = np.float32(value)
+    if not np.isfinite(single):
+        raise ValueError(f"cannot write {value!r} as a C float constant")
+    text = str(single)
+    return (text if any(ch in text for ch in ".e") else text + ".0") + "f"
+
+
+def _array(values: np.ndarray, literal, per_line: int = 6, indent: int = 8) -> str:
+    """Comma-separated C literals, ``per_line`` to a line."""
+    items = [literal(v) for v in np.asarray(values).ravel()]
+    lines = [", ".join(items[k:k + per_line]) for k in range(0, len(items), per_line)]
+    return (",\n" + " " * indent).join(lines)
+
+
+def _matrix(weight: np.ndarray, indent: int = 8) -> str:
+    rows = ["{" + _array(row, c_float, per_line=8, indent=indent + 1) + "}" for row in weight]
+    return (",\n" + " " * indent).join(rows)
+
+
+def _activation_c(layer: Layer, variable: str) -> str:
+    if layer.activation == "tanh":
+        return f"tanhf({variable})"
+    if layer.activation == "relu":
+        return f"({variable} > 0.0f ? {variable} : 0.0f)"
+    if layer.activation == "elu":
+        return f"({variable} > 0.0f ? {variable} : {c_float(layer.alpha)} * expm1f({variable}))"
+    if layer.activation == "leaky_relu":
+        return f"({variable} >= 0.0f ? {variable} : {c_float(layer.alpha)} * {variable})"
+    if layer.activation == "identity":
+        return variable
+    raise ValueError(f"unsupported activation {layer.activation!r}")
+
+
+def ppo_source(policy: PolicyWeights) -> str:
+    """C99 of ``diffdrive_ppo_act`` (and its size macros) for one policy."""
+    if policy.n_actions != 2:
+        raise ValueError(f"the policy has {policy.n_actions} actions; the robot has 2 motors")
+    layers = [*policy.hidden, policy.action]
+    arch = " -> ".join([str(policy.n_obs)]
+                       + [f"{layer.weight.shape[0]} {layer.activation}" for layer in layers])
+    width = max(policy.n_obs, *(layer.weight.shape[0] for layer in layers))
+    out = [f"/* PPO actor from {policy.source!s}:\n"
+           f" *   {arch}{' -> tanh' if policy.squash else ''} -> clip to [-1, 1].\n"
+           " * Normalisation (VecNormalize): o = clip((obs - mean) * scale, -clip, clip) in\n"
+           " * double, then float; layers in float with a DIFFDRIVE_PPO_ACCUMULATOR sum\n"
+           " * (double unless defined before the include). */",
+           f"#define DIFFDRIVE_PPO_N_OBS {policy.n_obs}",
+           "#define DIFFDRIVE_PPO_N_ACTIONS 2",
+           f"#define DIFFDRIVE_PPO_N_LAYERS {len(layers)}",
+           "#define DIFFDRIVE_PPO_OBS_CLIP "
+           + (c_double(policy.obs_clip) if policy.normalize else "INFINITY"),
+           "#ifndef DIFFDRIVE_PPO_ACCUMULATOR",
+           "#define DIFFDRIVE_PPO_ACCUMULATOR double",
+           "#endif",
+           "",
+           "DIFFDRIVE_API void diffdrive_ppo_act(const float obs[DIFFDRIVE_PPO_N_OBS], "
+           "float action[2]);",
+           "",
+           "/* action (2) in [-1, 1] for obs (DIFFDRIVE_PPO_N_OBS), deterministic. */",
+           "DIFFDRIVE_API void diffdrive_ppo_act(const float obs[DIFFDRIVE_PPO_N_OBS], "
+           "float action[2])",
+           "{"]
+    if policy.normalize:
+        out += [f"    static const double obs_mean[{policy.n_obs}] = {{",
+                "        " + _array(policy.obs_mean, c_double, per_line=4) + "};",
+                f"    static const double obs_scale[{policy.n_obs}] = {{",
+                "        " + _array(policy.obs_scale, c_double, per_line=4) + "};"]
+    for k, layer in enumerate(layers):
+        n_out, n_in = layer.weight.shape
+        out += [f"    static const float w{k}[{n_out}][{n_in}] = {{",
+                "        " + _matrix(layer.weight) + "};",
+                f"    static const float b{k}[{n_out}] = {{",
+                "        " + _array(layer.bias, c_float, per_line=8) + "};"]
+    out += [f"    float x[{width}], y[{width}];",
+            "    int i, j;",
+            f"    for (i = 0; i < {policy.n_obs}; ++i) {{"]
+    if policy.normalize:
+        out += ["        double o = ((double)obs[i] - obs_mean[i]) * obs_scale[i];",
+                "        if (o < -DIFFDRIVE_PPO_OBS_CLIP) o = -DIFFDRIVE_PPO_OBS_CLIP;",
+                "        if (o > DIFFDRIVE_PPO_OBS_CLIP) o = DIFFDRIVE_PPO_OBS_CLIP;",
+                "        x[i] = (float)o;"]
+    else:
+        out += ["        x[i] = obs[i];"]
+    out += ["    }"]
+    for k, layer in enumerate(layers):
+        n_out, n_in = layer.weight.shape
+        last = k == len(layers) - 1
+        out += [f"    for (i = 0; i < {n_out}; ++i) {{  /* layer {k}: {layer.activation} */",
+                f"        DIFFDRIVE_PPO_ACCUMULATOR sum = b{k}[i];",
+                "        float v;",
+                f"        for (j = 0; j < {n_in}; ++j) sum += w{k}[i][j] * x[j];",
+                "        v = (float)sum;",
+                f"        y[i] = {_activation_c(layer, 'v')};",
+                "    }"]
+        if not last:
+            out += [f"    for (i = 0; i < {n_out}; ++i) x[i] = y[i];"]
+    out += ["    for (i = 0; i < 2; ++i) {",
+            "        float a = " + ("tanhf(y[i]);" if policy.squash else "y[i];"),
+            "        action[i] = a < -1.0f ? -1.0f : (a > 1.0f ? 1.0f : a);",
+            "    }",
+            "}"]
+    return "\n".join(out)
+
+
+def _check_observation_layout() -> None:
+    if tuple(line_task.OBSERVATION_NAMES) != EXPECTED_OBSERVATION:
+        raise ValueError(
+            "the env's observation changed (diffdrive_gym.envs.task.OBSERVATION_NAMES = "
+            f"{line_task.OBSERVATION_NAMES}); update agents/export_c.py's encoder first")
+
+
+def observation_source() -> str:
+    """C99 of the line task's constants and ``diffdrive_line_observation``."""
+    _check_observation_layout()
+    task = line_task.LineTask()
+    obs_macros = "\n".join(f"#define DIFFDRIVE_OBS_{name:<21} {k:2d}"
+                           for k, name in enumerate(line_task.OBSERVATION_NAMES))
+    lo, hi = task.motor_constant_range
+    constants = {
+        "LINE_CONTROL_DT": (task.control_dt, "s, control period"),
+        "LINE_V_MAX": (task.v_max, "V at action +-1"),
+        "LINE_V_REF": (task.v_ref, "m/s, target speed"),
+        "LINE_X": (task.line_point[0], "m, a point of the line"),
+        "LINE_Y": (task.line_point[1], "m"),
+        "LINE_HEADING": (task.line_heading, "rad, direction of travel along the line"),
+        "LINE_MAX_CROSS_TRACK": (task.max_cross_track, "m, episode ends beyond"),
+        "LINE_MAX_HEADING_ERROR": (task.max_heading_error, "rad, episode ends beyond"),
+        "LINE_K_LO": (lo, "N m/A, motor constants drawn in [K_LO, K_HI]"),
+        "LINE_K_HI": (hi, "N m/A"),
+        "LINE_INTEGRAL_LIMIT": (line_task.INTEGRAL_LIMIT, "m s, cross-track integral bound"),
+        "OBS_BOUND": (line_task.OBSERVATION_BOUND, "every component clipped to +-bound"),
+        "OBS_CROSS_TRACK_SCALE": (line_task.CROSS_TRACK_SCALE, "m"),
+        "OBS_CURRENT_SCALE": (line_task.CURRENT_SCALE, "A"),
+        "OBS_YAW_RATE_SCALE": (line_task.YAW_RATE_SCALE, "rad/s"),
+        "OBS_INTEGRAL_SCALE": (line_task.INTEGRAL_SCALE, "m s"),
+    }
+    defines = "\n".join(f"#define DIFFDRIVE_{name:<22} {c_double(value):<20} /* {note} */"
+                        for name, (value, note) in constants.items())
+    return _OBSERVATION_TEMPLATE.format(n_obs=len(line_task.OBSERVATION_NAMES),
+                                        obs_macros=obs_macros, defines=defines,
+                                        pi=c_double(math.pi))
+
+
+def lqr_source(hub_force: str = "wheel") -> str:
+    """C99 of the LQR agent with its default settings for ``hub_force``."""
+    from agents.lqr import _CURRENTS, _RATES, LQRAgent
+
+    agent = LQRAgent(hub_force=check_hub_force(hub_force))
+    design, settings = agent.design, agent.settings
+    gain = design.gain
+    if gain.shape != (2, 8):
+        raise ValueError(f"the LQR gain has shape {gain.shape}, expected (2, 8)")
+    rows = ",\n        ".join("{" + _array(row, c_double, per_line=4, indent=9) + "}"
+                              for row in gain)
+    return _LQR_TEMPLATE.format(
+        hub_force=hub_force,
+        gain=rows,
+        rate0=_array(design.state[_RATES], c_double),
+        current0=_array(design.state[_CURRENTS], c_double),
+        volts0=_array(design.volts, c_double),
+        v_ref=c_double(settings.v_ref),
+        v_max=c_double(settings.v_max),
+        dt=c_double(settings.control_dt),
+        r=c_double(settings.params.r),
+        band=c_double(agent.cross_track_integral.band),
+        limit=c_double(agent.cross_track_integral.limit),
+        speed_limit=c_double(agent.speed_integral.limit),
+        poles=", ".join(f"{abs(p):.3f}" for p in sorted(design.closed_loop_poles, key=abs)),
+    )
+
+
+def controllers_header(policy: PolicyWeights, hub_force: str = "wheel") -> str:
+    """The text of ``diffdrive_controllers.h``: observation encoder, LQR, PPO."""
+    check_hub_force(hub_force)
+    return "\n\n".join([
+        _HEADER_TOP.format(hub_force=hub_force, source=policy.source),
+        observation_source(),
+        lqr_source(hub_force),
+        ppo_source(policy),
+        "#endif /* DIFFDRIVE_CONTROLLERS_H */\n",
+    ])
+
+
+_HEADER_TOP = """\
+/* diffdrive_controllers.h -- controllers for the diffdrive-gym line task, as C99.
+ *
+ * Generated by agents.export_c (scripts/export.py); do not edit. Header-only, needs
+ * <math.h> (-lm); no allocation. Contents:
+ *   diffdrive_line_observation(...)   the observation of DiffDriveLine-v0 from measurements
+ *   diffdrive_lqr_reset / _act        the LQR agent (hub_force = "{hub_force}" design)
+ *   diffdrive_ppo_act(obs, action)    the PPO policy {source}
+ * Actions are the two motor voltages as fractions of DIFFDRIVE_LINE_V_MAX, in [-1, 1].
+ * Functions are static inline unless DIFFDRIVE_API is defined before the include.
+ */
+#ifndef DIFFDRIVE_CONTROLLERS_H
+#define DIFFDRIVE_CONTROLLERS_H
+
+#include <math.h>
+
+#ifndef DIFFDRIVE_API
+#define DIFFDRIVE_API static inline
+#endif"""
+
+_OBSERVATION_TEMPLATE = """\
+/* ---------------------------------------------------------------- line task
+ * The task's settings (LineTask defaults) and observation scales (diffdrive_gym/envs/task.py). */
+#define DIFFDRIVE_PI 3.141592653589793
+#define DIFFDRIVE_N_OBS {n_obs}
+{obs_macros}
+{defines}
+
+DIFFDRIVE_API void diffdrive_line_observation(
+    double cross_track_error, double heading_error, double speed, double yaw_rate,
+    const double wheel_rates[2], const double currents[2], const double previous_action[2],
+    double cross_track_integral, double v_ref, double r, float obs[DIFFDRIVE_N_OBS]);
+
+static inline double diffdrive_clip_(double value, double bound)
+{{
+    double low = value > -bound ? value : -bound;   /* min(max(value, -bound), bound) */
+    return low < bound ? low : bound;
+}}
+
+/* The observation (DIFFDRIVE_N_OBS float) of DiffDriveLine-v0 from measurements:
+ *   cross_track_error m (left of the line > 0), heading_error rad (heading - line heading),
+ *   speed m/s (forward speed of the wheel-base centre, r (phi1' + phi2') / 2), yaw_rate
+ *   rad/s (r (phi1' - phi2') / (2 w)), wheel_rates rad/s, currents A, previous_action (the
+ *   last applied action, clipped to [-1, 1]), cross_track_integral m s (the sum of
+ *   e * control_dt after each step, clipped to +-DIFFDRIVE_LINE_INTEGRAL_LIMIT), v_ref m/s,
+ *   r m (wheel radius). The env's own arithmetic (envs/kernels.py observe), bit for bit. */
+DIFFDRIVE_API void diffdrive_line_observation(
+    double cross_track_error, double heading_error, double speed, double yaw_rate,
+    const double wheel_rates[2], const double currents[2], const double previous_action[2],
+    double cross_track_integral, double v_ref, double r, float obs[DIFFDRIVE_N_OBS])
+{{
+    const double bound = DIFFDRIVE_OBS_BOUND;
+    const double wheel_rate_scale = v_ref / r;
+    obs[DIFFDRIVE_OBS_cross_track_error] =
+        (float)diffdrive_clip_(cross_track_error / DIFFDRIVE_OBS_CROSS_TRACK_SCALE, bound);
+    obs[DIFFDRIVE_OBS_sin_heading_error] = (float)sin(heading_error);
+    obs[DIFFDRIVE_OBS_cos_heading_error] = (float)cos(heading_error);
+    obs[DIFFDRIVE_OBS_speed_error] = (float)diffdrive_clip_((speed - v_ref) / v_ref, bound);
+    obs[DIFFDRIVE_OBS_yaw_rate] =
+        (float)diffdrive_clip_(yaw_rate / DIFFDRIVE_OBS_YAW_RATE_SCALE, bound);
+    obs[DIFFDRIVE_OBS_wheel_rate_1] =
+        (float)diffdrive_clip_(wheel_rates[0] / wheel_rate_scale, bound);
+    obs[DIFFDRIVE_OBS_wheel_rate_2] =
+        (float)diffdrive_clip_(wheel_rates[1] / wheel_rate_scale, bound);
+    obs[DIFFDRIVE_OBS_current_1] =
+        (float)diffdrive_clip_(currents[0] / DIFFDRIVE_OBS_CURRENT_SCALE, bound);
+    obs[DIFFDRIVE_OBS_current_2] =
+        (float)diffdrive_clip_(currents[1] / DIFFDRIVE_OBS_CURRENT_SCALE, bound);
+    obs[DIFFDRIVE_OBS_previous_action_1] = (float)previous_action[0];
+    obs[DIFFDRIVE_OBS_previous_action_2] = (float)previous_action[1];
+    obs[DIFFDRIVE_OBS_cross_track_integral] =
+        (float)diffdrive_clip_(cross_track_integral / DIFFDRIVE_OBS_INTEGRAL_SCALE, bound);
+}}"""
+
+_LQR_TEMPLATE = """\
+/* ---------------------------------------------------------------- LQR
+ * agents.lqr.LQRAgent with its defaults (v_ref {v_ref} m/s, v_max {v_max} V, control_dt
+ * {dt} s, the nominal robot K1 = K2 = 1, hub_force "{hub_force}"): discrete LQR with
+ * integral action on the symbolic linearisation about straight driving.
+ *   z = (e m, heading error rad, phi1' - phi0' rad/s, phi2' - phi0' rad/s, i1 - i0 A,
+ *        i2 - i0 A, int e dt m s, int (v - v_ref) dt m)
+ *   V = V0 - K z,  action = clip(V / v_max, -1, 1)
+ * The integrals are updated after each step (not on the first call after reset), the
+ * cross-track one only while |e| <= {band} m and clipped to +-{limit} m s, the speed one
+ * clipped to +-{speed_limit} m. Closed-loop pole moduli: {poles}. */
+typedef struct {{
+    double cross_track_integral;  /* m s */
+    double speed_integral;        /* m */
+    int started;                  /* 0 until the first act after reset */
+}} diffdrive_lqr_state;
+
+DIFFDRIVE_API void diffdrive_lqr_reset(diffdrive_lqr_state *lqr);
+DIFFDRIVE_API void diffdrive_lqr_act(diffdrive_lqr_state *lqr, const float obs[DIFFDRIVE_N_OBS],
+                                     float action[2]);
+
+/* Forget the previous episode (call at the start of each). */
+DIFFDRIVE_API void diffdrive_lqr_reset(diffdrive_lqr_state *lqr)
+{{
+    lqr->cross_track_integral = 0.0;
+    lqr->speed_integral = 0.0;
+    lqr->started = 0;
+}}
+
+/* action (2) in [-1, 1] for the line task's observation obs (DIFFDRIVE_N_OBS). */
+DIFFDRIVE_API void diffdrive_lqr_act(diffdrive_lqr_state *lqr, const float obs[DIFFDRIVE_N_OBS],
+                                     float action[2])
+{{
+    static const double gain[2][8] = {{
+        {gain}}};
+    static const double rate0[2] = {{{rate0}}};        /* rad/s */
+    static const double current0[2] = {{{current0}}};  /* A */
+    static const double volts0[2] = {{{volts0}}};      /* V */
+    const double v_ref = {v_ref}, v_max = {v_max}, dt = {dt}, r = {r};
+    const double band = {band}, limit = {limit}, speed_limit = {speed_limit};
+    const double rate_scale = v_ref / r;
+    double z[8], e, speed;
+    int i, j;
+    e = (double)obs[DIFFDRIVE_OBS_cross_track_error] * DIFFDRIVE_OBS_CROSS_TRACK_SCALE;
+    speed = (1.0 + (double)obs[DIFFDRIVE_OBS_speed_error]) * v_ref;
+    z[0] = e;
+    z[1] = atan2((double)obs[DIFFDRIVE_OBS_sin_heading_error],
+                 (double)obs[DIFFDRIVE_OBS_cos_heading_error]);
+    z[2] = (double)obs[DIFFDRIVE_OBS_wheel_rate_1] * rate_scale - rate0[0];
+    z[3] = (double)obs[DIFFDRIVE_OBS_wheel_rate_2] * rate_scale - rate0[1];
+    z[4] = (double)obs[DIFFDRIVE_OBS_current_1] * DIFFDRIVE_OBS_CURRENT_SCALE - current0[0];
+    z[5] = (double)obs[DIFFDRIVE_OBS_current_2] * DIFFDRIVE_OBS_CURRENT_SCALE - current0[1];
+    if (lqr->started) {{
+        if (fabs(e) <= band) {{
+            double value = lqr->cross_track_integral + e * dt;
+            value = value > -limit ? value : -limit;
+            lqr->cross_track_integral = value < limit ? value : limit;
+        }}
+        {{
+            double value = lqr->speed_integral + (speed - v_ref) * dt;
+            value = value > -speed_limit ? value : -speed_limit;
+            lqr->speed_integral = value < speed_limit ? value : speed_limit;
+        }}
+    }}
+    lqr->started = 1;
+    z[6] = lqr->cross_track_integral;
+    z[7] = lqr->speed_integral;
+    for (i = 0; i < 2; ++i) {{
+        double feedback = 0.0, a;
+        for (j = 0; j < 8; ++j) feedback += gain[i][j] * z[j];
+        a = (volts0[i] - feedback) / v_max;
+        action[i] = (float)(a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a));
+    }}
+}}"""

@@ -1,0 +1,95 @@
+"""The PPO actor as an ONNX model, ``ppo_policy.onnx``.
+
+The graph is built node by node with ``onnx.helper`` from
+:class:`agents.policy_weights.PolicyWeights` (no torch exporter, no onnxscript): it is the
+deterministic actor with the observation normalisation and the action clip folded in,
+
+    obs float32 (batch, n_obs)
+      -> Cast double -> Sub mean -> Mul scale -> Clip +-clip_obs -> Cast float   (VecNormalize)
+      -> [Gemm W_k, b_k -> activation] per hidden layer                          (float32)
+      -> Gemm W_a, b_a [-> Tanh if squashed] -> Clip [-1, 1]
+      -> action float32 (batch, 2)
+
+exactly the arithmetic of :class:`agents.ppo.PPOAgent` (normalisation in double, like its
+numpy code). ``onnx.checker.check_model(full_check=True)`` validates opset and shapes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.policy_weights import PolicyWeights
+
+OPSET = 17
+"""ONNX opset of the exported graph (onnxruntime >= 1.13 runs it)."""
+INPUT_NAME = "obs"
+OUTPUT_NAME = "action"
+
+
+def policy_onnx(policy: PolicyWeights):
+    """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_obs), output
+    ``action`` float32 (batch, n_actions); checked with ``onnx.checker`` (full check)."""
+    import onnx
+    from onnx import TensorProto, helper, numpy_helper
+
+    nodes, initializers = [], []
+
+    def constant(name: str, array: np.ndarray) -> str:
+        initializers.append(numpy_helper.from_array(np.asarray(array), name))
+        return name
+
+    x = INPUT_NAME
+    if policy.normalize:
+        mean = constant("obs_mean", policy.obs_mean.astype(np.float64))
+        scale = constant("obs_scale", policy.obs_scale.astype(np.float64))
+        low = constant("obs_clip_low", np.array(-policy.obs_clip, dtype=np.float64))
+        high = constant("obs_clip_high", np.array(policy.obs_clip, dtype=np.float64))
+        nodes += [
+            helper.make_node("Cast", [x], ["obs_double"], to=TensorProto.DOUBLE),
+            helper.make_node("Sub", ["obs_double", mean], ["obs_centred"]),
+            helper.make_node("Mul", ["obs_centred", scale], ["obs_scaled"]),
+            helper.make_node("Clip", ["obs_scaled", low, high], ["obs_clipped"]),
+            helper.make_node("Cast", ["obs_clipped"], ["obs_normalized"], to=TensorProto.FLOAT),
+        ]
+        x = "obs_normalized"
+    layers = [*policy.hidden, policy.action]
+    for k, layer in enumerate(layers):
+        w = constant(f"w{k}", layer.weight.astype(np.float32))
+        b = constant(f"b{k}", layer.bias.astype(np.float32))
+        nodes.append(helper.make_node("Gemm", [x, w, b], [f"linear{k}"], transB=1))
+        x = f"linear{k}"
+        if layer.activation == "identity":
+            continue
+        op, attributes = {"tanh": ("Tanh", {}), "relu": ("Relu", {}),
+                          "elu": ("Elu", {"alpha": layer.alpha}),
+                          "leaky_relu": ("LeakyRelu", {"alpha": layer.alpha})}[layer.activation]
+        nodes.append(helper.make_node(op, [x], [f"hidden{k}"], **attributes))
+        x = f"hidden{k}"
+    if policy.squash:
+        nodes.append(helper.make_node("Tanh", [x], ["squashed"]))
+        x = "squashed"
+    low = constant("action_low", np.array(-1.0, dtype=np.float32))
+    high = constant("action_high", np.array(1.0, dtype=np.float32))
+    nodes.append(helper.make_node("Clip", [x, low, high], [OUTPUT_NAME]))
+
+    graph = helper.make_graph(
+        nodes, "ppo_actor",
+        [helper.make_tensor_value_info(INPUT_NAME, TensorProto.FLOAT, ["batch", policy.n_obs])],
+        [helper.make_tensor_value_info(OUTPUT_NAME, TensorProto.FLOAT,
+                                       ["batch", policy.n_actions])],
+        initializers,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)],
+                              producer_name="diffdrive-gym")
+    model.ir_version = 8  # the IR of opset 17; older runtimes read it
+    model.doc_string = (f"Deterministic PPO actor from {policy.source} with VecNormalize "
+                        "observation normalisation and the action clip folded in.")
+    onnx.checker.check_model(model, full_check=True)
+    return model
+
+
+def write_policy_onnx(policy: PolicyWeights, path) -> None:
+    """Write :func:`policy_onnx` to ``path``."""
+    import onnx
+
+    onnx.save_model(policy_onnx(policy), str(path))
