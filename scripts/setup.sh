@@ -11,5 +11,5 @@ fi
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip "setuptools>=77" wheel
 python -m pip install --quiet "torch==2.13.0"
-python -m pip install --quiet -e ".[train,render,dev]"
+python -m pip install --quiet -e ".[train,render,dev,export]"
 python -c "import torch, diffdrive_gym; print('diffdrive-gym', diffdrive_gym.__version__, '| torch', torch.__version__)"
