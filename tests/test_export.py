@@ -1,0 +1,418 @@
+"""scripts/export.py: the C99 model and controllers and the ONNX policy equal the Python ones.
+
+The generated headers are compiled with the system C compiler (``cc``, strict C99, all
+warnings as errors) into a shared library loaded with ctypes; a missing compiler fails
+the tests (it never skips them).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import diffdrive_gym
+from agents import make_agent
+from agents.export import FILES, export
+from agents.export_onnx import policy_onnx
+from agents.policy_weights import load_policy_weights
+from diffdrive_gym import RobotParams, core, simulate
+from diffdrive_gym.export_c import model_header
+from diffdrive_gym.layout import N_PARAMETERS, N_STATES, PARAMETER_NAMES, STATE_NAMES
+
+REPO = Path(__file__).resolve().parents[1]
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"]
+SHIM = """\
+#define DIFFDRIVE_API
+#include "diffdrive_model.h"
+{controllers}
+void shim_rhs_batch(const double *s, const double *v, const double *p, int n, double *out)
+{{
+    int j;
+    for (j = 0; j < n; ++j)
+        diffdrive_rhs(s + DIFFDRIVE_N_STATES * j, v + 2 * j, p + DIFFDRIVE_N_PARAMS * j,
+                      out + DIFFDRIVE_N_STATES * j);
+}}
+{ppo_batch}
+"""
+PPO_BATCH = """\
+void shim_ppo_batch(const float *obs, int n, float *actions)
+{
+    int j;
+    for (j = 0; j < n; ++j) diffdrive_ppo_act(obs + DIFFDRIVE_PPO_N_OBS * j, actions + 2 * j);
+}
+"""
+F64 = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+F32 = np.ctypeslib.ndpointer(dtype=np.float32, flags="C_CONTIGUOUS")
+
+
+def compiler() -> str:
+    cc = shutil.which("cc")
+    if cc is None:
+        pytest.fail("no C compiler: tests/test_export.py needs `cc` (e.g. apt-get install gcc)")
+    return cc
+
+
+def build_library(directory: Path, name: str, controllers: bool) -> ctypes.CDLL:
+    """Compile the headers in ``directory`` with external linkage into lib<name>.so."""
+    source = directory / f"{name}.c"
+    source.write_text(SHIM.format(
+        controllers='#include "diffdrive_controllers.h"' if controllers else "",
+        ppo_batch=PPO_BATCH if controllers else ""))
+    library = directory / f"lib{name}.so"
+    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", str(source), "-o", str(library),
+                    "-lm"], check=True, capture_output=True, text=True)
+    lib = ctypes.CDLL(str(library))
+    lib.diffdrive_rhs.argtypes = [F64, F64, F64, F64]
+    lib.diffdrive_rk4.argtypes = [F64, F64, F64, ctypes.c_double, ctypes.c_int]
+    lib.diffdrive_stable_substeps.argtypes = [F64, ctypes.c_int, ctypes.c_double,
+                                              ctypes.c_double]
+    lib.diffdrive_stable_substeps.restype = ctypes.c_int
+    lib.shim_rhs_batch.argtypes = [F64, F64, F64, ctypes.c_int, F64]
+    if controllers:
+        lib.shim_ppo_batch.argtypes = [F32, ctypes.c_int, F32]
+        lib.diffdrive_ppo_act.argtypes = [F32, F32]
+        lib.diffdrive_lqr_act.argtypes = [ctypes.c_void_p, F32, F32]
+        lib.diffdrive_lqr_reset.argtypes = [ctypes.c_void_p]
+        lib.diffdrive_line_observation.argtypes = [
+            ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, F64, F64, F64,
+            ctypes.c_double, ctypes.c_double, ctypes.c_double, F32]
+    return lib
+
+
+class LQRState(ctypes.Structure):
+    """``diffdrive_lqr_state``."""
+
+    _fields_ = [("cross_track_integral", ctypes.c_double),
+                ("speed_integral", ctypes.c_double), ("started", ctypes.c_int)]
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("export") / "deploy"
+    paths = export(out)
+    assert [p.name for p in paths] == list(FILES) and all(p.is_file() for p in paths)
+    return out
+
+
+@pytest.fixture(scope="module")
+def lib(exported: Path) -> ctypes.CDLL:
+    return build_library(exported, "shim", controllers=True)
+
+
+@pytest.fixture(scope="module")
+def seed_lib(tmp_path_factory) -> ctypes.CDLL:
+    directory = tmp_path_factory.mktemp("seed")
+    (directory / "diffdrive_model.h").write_text(model_header("seed"))
+    return build_library(directory, "seed", controllers=False)
+
+
+def random_inputs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """n random states, volts and robots (every parameter +-30 %, d in [-0.2, 0.2] m)."""
+    rng = np.random.default_rng(seed)
+    states = rng.uniform(-1.0, 1.0, (n, N_STATES)) * [5, 5, 4, 10, 10, 20, 20, 50, 50]
+    volts = rng.uniform(-24.0, 24.0, (n, 2))
+    params = np.tile(RobotParams().to_array(), (n, 1)) * rng.uniform(0.7, 1.3, (n, N_PARAMETERS))
+    params[:, PARAMETER_NAMES.index("d")] = rng.uniform(-0.2, 0.2, n)
+    return states, volts, np.ascontiguousarray(params)
+
+
+# ----------------------------------------------------------------------------- the model
+
+
+@pytest.mark.parametrize("hub_force", ["wheel", "seed"])
+def test_c_rhs_equals_numba_kernel(hub_force, lib, seed_lib):
+    states, volts, params = random_inputs(200, seed=1 if hub_force == "wheel" else 2)
+    expected = np.empty_like(states)
+    core.batch_kernels(hub_force).rhs_batch(states, volts, params, expected)
+    got = np.empty_like(states)
+    (lib if hub_force == "wheel" else seed_lib).shim_rhs_batch(states, volts, params,
+                                                                len(states), got)
+    relative = np.abs(got - expected) / np.abs(expected)
+    assert np.all(np.abs(params[:, PARAMETER_NAMES.index("d")]) > 0)
+    assert relative.max() <= 1e-12, relative.max()
+
+
+def test_c_rk4_equals_simulate_on_the_post_drift_run(seed_lib):
+    params = RobotParams(K2=0.99)
+    traj = simulate((24.0, 24.0), 10.0, params=params, hub_force="seed")
+    h = float(traj.t[1] - traj.t[0])
+    volts = np.array([24.0, 24.0])
+    p = params.to_array()
+    state = np.zeros(N_STATES)
+    states = [state.copy()]
+    for _ in range(len(traj.t) - 1):
+        seed_lib.diffdrive_rk4(state, volts, p, h, 1)
+        states.append(state.copy())
+    states = np.array(states)
+    xy = [STATE_NAMES.index("x"), STATE_NAMES.index("y")]
+    assert np.abs(states[:, xy] - traj.states[:, xy]).max() <= 1e-9
+    assert traj["y"][-1] == pytest.approx(-2.44, abs=0.01)  # the post's drift
+    whole = np.zeros(N_STATES)
+    seed_lib.diffdrive_rk4(whole, volts, p, h, len(traj.t) - 1)  # one call, same steps
+    assert np.abs(whole[xy] - traj.states[-1, xy]).max() <= 1e-9
+
+
+def test_c_stable_substeps_equals_core_rule(lib, seed_lib):
+    nominal = RobotParams().to_array()
+    checked = 0
+    for library, hub_force in ((lib, "wheel"), (seed_lib, "seed")):
+        for k1, k2 in ((1.0, 1.0), (0.95, 1.05), (0.5, 2.0)):
+            for scale_l, scale_r, d in ((1, 1, 0.0), (0.3, 1, 0.1), (10, 4, -0.1), (1, 0.2, 0.3)):
+                row = nominal.copy()
+                row[[9, 10]] = k1, k2
+                row[8] *= scale_l
+                row[7] *= scale_r
+                row[6] = d
+                for dt in (0.05, 0.01):
+                    expected = core.stable_substeps(row[None], dt, 24.0, hub_force)
+                    got = library.diffdrive_stable_substeps(row, 1, dt, 24.0)
+                    assert got == expected, (hub_force, row, dt)
+                    checked += 1
+        corners = np.tile(nominal, (4, 1))
+        corners[:, [9, 10]] = [(0.95, 0.95), (0.95, 1.05), (1.05, 0.95), (1.05, 1.05)]
+        corners = np.ascontiguousarray(corners)
+        assert library.diffdrive_stable_substeps(corners, 4, 0.05, 24.0) == \
+            core.stable_substeps(corners, 0.05, 24.0, hub_force)
+    assert checked == 48
+    assert lib.diffdrive_stable_substeps(nominal, 0, 0.05, 24.0) == -1
+    assert lib.diffdrive_stable_substeps(nominal, 1, -0.05, 24.0) == -1
+
+
+def test_headers_are_header_only_c99(exported, tmp_path):
+    """Both headers in two translation units of one program, -pedantic, no warning."""
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.c").write_text(
+            f'#include "diffdrive_model.h"\n#include "diffdrive_controllers.h"\n'
+            f'int {name}(void);\nint {name}(void) {{ float o[DIFFDRIVE_N_OBS] = {{0}}, a[2];'
+            f' diffdrive_ppo_act(o, a); return (int)a[0]; }}\n')
+    (tmp_path / "main.c").write_text("int a(void);\nint b(void);\n"
+                                     "int main(void) { return a() + b(); }\n")
+    subprocess.run([compiler(), *CFLAGS, "-pedantic", f"-I{exported}", "a.c", "b.c", "main.c",
+                    "-lm", "-o", "two_units"], cwd=tmp_path, check=True, capture_output=True)
+    text = (exported / "diffdrive_model.h").read_text()
+    assert "RobotParams field order: Izz t_w m_w r m_b w d R L K1 K2" in text
+    assert "#include <math.h>" in text and text.count("#include") == 1
+
+
+# ------------------------------------------------------------------------ the controllers
+
+
+def measured_observation(lib, batch, j: int) -> np.ndarray:
+    """The C encoder's observation of robot j of a RobotBatch, from its measurements."""
+    s, p, memory, errors = batch.states[j], batch.params[j], batch.memory[j], batch.errors[j]
+    r, w = p[PARAMETER_NAMES.index("r")], p[PARAMETER_NAMES.index("w")]
+    yaw_rate = r / (2.0 * w) * (s[5] - s[6])
+    obs = np.empty(12, dtype=np.float32)
+    lib.diffdrive_line_observation(errors[0], errors[1], errors[2], yaw_rate,
+                                   np.ascontiguousarray(s[5:7]), np.ascontiguousarray(s[7:9]),
+                                   np.ascontiguousarray(memory[1:3]), memory[0],
+                                   batch.task.v_ref, r, obs)
+    return obs
+
+
+def real_observations(n_envs: int = 25, n_steps: int = 400, seed: int = 0) -> np.ndarray:
+    """(n_envs * n_steps, 12) observations of PPO-driven episodes (with exploration noise)."""
+    from diffdrive_gym.envs import LineTrackingVectorEnv
+
+    weights = load_policy_weights(*__import__("agents.ppo").ppo.shipped_policy_files())
+    venv = LineTrackingVectorEnv(n_envs)
+    obs, _ = venv.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for _ in range(n_steps):
+        rows.append(obs.copy())
+        actions = weights.act(obs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
+        obs, *_ = venv.step(np.clip(actions, -1, 1).astype(np.float32))
+    venv.close()
+    return np.ascontiguousarray(np.concatenate(rows), dtype=np.float32)
+
+
+def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
+    env = gym.make(diffdrive_gym.ENV_ID).unwrapped
+    rng = np.random.default_rng(3)
+    compared = 0
+    for episode in range(3):
+        obs, _ = env.reset(seed=episode)
+        for _ in range(150):
+            np.testing.assert_array_equal(measured_observation(lib, env.batch, 0), obs)
+            compared += 1
+            obs, _, terminated, _, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            if terminated:
+                break
+    assert compared > 100
+
+
+def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported):
+    import onnxruntime as ort
+    import torch
+
+    torch.set_num_threads(1)
+    observations = real_observations()
+    assert observations.shape == (10_000, 12)
+    agent = make_agent("ppo")
+    expected = np.array([agent.act(o) for o in observations])
+    c_actions = np.empty((len(observations), 2), dtype=np.float32)
+    lib.shim_ppo_batch(observations, len(observations), c_actions)
+    session = ort.InferenceSession(str(exported / "ppo_policy.onnx"),
+                                   providers=["CPUExecutionProvider"])
+    (onnx_actions,) = session.run(["action"], {"obs": observations})
+    assert onnx_actions.dtype == np.float32 and onnx_actions.shape == (10_000, 2)
+    assert np.abs(c_actions - expected).max() <= 1e-5
+    assert np.abs(onnx_actions - expected).max() <= 1e-5
+    assert np.abs(expected).max() > 0.1  # not a trivial policy
+    inputs, outputs = session.get_inputs()[0], session.get_outputs()[0]
+    assert (inputs.name, inputs.type, inputs.shape[1]) == ("obs", "tensor(float)", 12)
+    assert (outputs.name, outputs.type, outputs.shape[1]) == ("action", "tensor(float)", 2)
+
+
+def test_c_lqr_equals_the_python_agent_over_full_episodes(lib):
+    env = gym.make(diffdrive_gym.ENV_ID)
+    agent = make_agent("lqr")
+    state = LQRState()
+    action = np.empty(2, dtype=np.float32)
+    largest, steps = 0.0, 0
+    for seed in (0, 1):  # random starts: 0.5 m / 0.3 rad offsets exercise clip and windup
+        obs, _ = env.reset(seed=seed)
+        agent.reset()
+        lib.diffdrive_lqr_reset(ctypes.byref(state))
+        done = False
+        while not done:
+            expected = agent.act(obs)
+            lib.diffdrive_lqr_act(ctypes.byref(state), np.ascontiguousarray(obs), action)
+            largest = max(largest, float(np.abs(action - expected).max()))
+            obs, _, terminated, truncated, _ = env.step(expected)
+            done = terminated or truncated
+            steps += 1
+    assert steps == 800  # two full 400-step episodes
+    assert largest <= 1e-9
+
+
+def python_episode(agent_name: str, hub_force: str = "wheel") -> np.ndarray:
+    """Cross-track error every second of example.c's episode, by the Python env and agent."""
+    env = gym.make(diffdrive_gym.ENV_ID, hub_force=hub_force)
+    agent = make_agent(agent_name, hub_force=hub_force) if agent_name == "lqr" \
+        else make_agent(agent_name)
+    obs, info = env.reset(seed=0, options={"motor_constants": (1.0, 0.99),
+                                           "initial_pose": (0.0, 0.0, 0.0)})
+    agent.reset()
+    errors = [info["cross_track_error"]]
+    for step in range(1, 401):
+        obs, _, terminated, _, info = env.step(agent.act(obs))
+        assert not terminated
+        if step % 20 == 0:
+            errors.append(info["cross_track_error"])
+    return np.array(errors)
+
+
+def test_example_builds_warning_free_and_matches_the_python_episode(exported):
+    build = subprocess.run([compiler(), *CFLAGS, "example.c", "-lm", "-o", "example"],
+                           cwd=exported, capture_output=True, text=True)
+    assert build.returncode == 0 and build.stderr == "", build.stderr
+    run = subprocess.run([str(exported / "example")], capture_output=True, text=True,
+                         check=True, timeout=30)
+    rows = np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()
+                     if not line.startswith("#")])
+    assert rows.shape == (21, 3)
+    np.testing.assert_allclose(rows[:, 0], np.arange(21.0))
+    assert np.abs(rows[:, 1] - python_episode("ppo")).max() <= 1e-6
+    assert np.abs(rows[:, 2] - python_episode("lqr")).max() <= 1e-6
+    assert "17 RK4 substeps" in run.stdout  # the env's count (core.stable_substeps)
+
+
+def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
+    """A fresh PPO with other hidden sizes and ReLU: C and ONNX equal PPOAgent."""
+    import onnxruntime as ort
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents.export_c import ppo_source
+    from agents.ppo import PPOAgent
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(5)
+    observations = rng.normal(0.0, 2.0, (500, 12)).astype(np.float32)
+    for activation, net_arch in ((torch.nn.ReLU, [16, 8, 4]), (torch.nn.Tanh, [5])):
+        venv = VecNormalize(DummyVecEnv([lambda: gym.make(diffdrive_gym.ENV_ID)]))
+        venv.obs_rms.mean = rng.normal(0.0, 1.0, 12)
+        venv.obs_rms.var = rng.uniform(0.1, 4.0, 12)
+        model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": net_arch,
+                                                      "activation_fn": activation}, seed=0)
+        model.save(tmp_path / "model.zip")
+        venv.save(tmp_path / "vecnormalize.pkl")
+        agent = PPOAgent(tmp_path / "model.zip", tmp_path / "vecnormalize.pkl")
+        expected = np.array([agent.act(o) for o in observations])
+        weights = load_policy_weights(tmp_path / "model.zip")
+        assert [layer.weight.shape[0] for layer in weights.hidden] == net_arch
+        directory = tmp_path / activation.__name__
+        directory.mkdir()
+        (directory / "ppo.c").write_text(
+            "#define DIFFDRIVE_API\n#include <math.h>\n" + ppo_source(weights) + "\n" + PPO_BATCH)
+        subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
+                        "-lm"], cwd=directory, check=True, capture_output=True)
+        ppo = ctypes.CDLL(str(directory / "libppo.so"))
+        ppo.shim_ppo_batch.argtypes = [F32, ctypes.c_int, F32]
+        c_actions = np.empty((len(observations), 2), dtype=np.float32)
+        ppo.shim_ppo_batch(observations, len(observations), c_actions)
+        session = ort.InferenceSession(policy_onnx(weights).SerializeToString(),
+                                       providers=["CPUExecutionProvider"])
+        (onnx_actions,) = session.run(["action"], {"obs": observations})
+        assert np.abs(c_actions - expected).max() <= 1e-5, activation
+        assert np.abs(onnx_actions - expected).max() <= 1e-5, activation
+        assert np.abs(weights.act(observations) - expected).max() <= 1e-5
+
+
+# ------------------------------------------------------------------------------ bad input
+
+
+def run_script(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(REPO / "scripts" / "export.py"), *args],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+
+
+def test_bad_input_is_refused_and_nothing_half_written(tmp_path, capsys):
+    from stable_baselines3 import A2C
+
+    out = tmp_path / "deploy"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    a2c = tmp_path / "a2c.zip"
+    A2C("MlpPolicy", gym.make(diffdrive_gym.ENV_ID), seed=0).save(a2c)
+    (tmp_path / "a2c_vecnormalize.pkl").write_bytes(b"")
+    not_zip = tmp_path / "policy.zip"
+    not_zip.write_text("not a model")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+
+    result = run_script("--out", str(out), "--hub-force", "magic")
+    assert result.returncode == 2 and "--hub-force" in result.stderr
+    sys.path.insert(0, str(REPO / "scripts"))
+    try:
+        import export as script
+    finally:
+        sys.path.remove(str(REPO / "scripts"))
+    cases = {
+        "is not a file": ["--out", str(out), "--policy", str(tmp_path / "missing.zip")],
+        "not a PPO model": ["--out", str(out), "--policy", str(a2c)],
+        "not a stable-baselines3 model": ["--out", str(out), "--policy", str(not_zip)],
+        "is not a directory": ["--out", str(a_file)],
+    }
+    for message, argv in cases.items():
+        assert script.main(argv) == 2, message
+        assert message in capsys.readouterr().err
+    with pytest.raises(ValueError, match="--policy"):
+        export(out, policy=a2c)
+    with pytest.raises(ValueError, match="--hub-force"):
+        export(out, hub_force="magic")
+    with pytest.raises(ValueError, match="--out"):
+        export(a_file)
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    assert a_file.read_text() == "x"
+    assert not [p for p in tmp_path.iterdir() if ".export-" in p.name]  # no staging left
