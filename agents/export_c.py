@@ -84,15 +84,16 @@ def ppo_source(policy: PolicyWeights) -> str:
     out = [f"/* PPO actor from {policy.source!s}:\n"
            f" *   {arch}{' -> tanh' if policy.squash else ''} -> clip to [-1, 1].\n"
            " * Normalisation (VecNormalize): o = clip((obs - mean) * scale, -clip, clip) in\n"
-           " * double, then float; layers in float with a DIFFDRIVE_PPO_ACCUMULATOR sum\n"
-           " * (double unless defined before the include). */",
+           " * double, then float; layers in float, each output summed in input order\n"
+           " * (b + w_0 x_0 + w_1 x_1 + ...) in DIFFDRIVE_PPO_ACCUMULATOR (float unless\n"
+           " * defined before the include; the loops vectorise). */",
            f"#define DIFFDRIVE_PPO_N_OBS {policy.n_obs}",
            "#define DIFFDRIVE_PPO_N_ACTIONS 2",
            f"#define DIFFDRIVE_PPO_N_LAYERS {len(layers)}",
            "#define DIFFDRIVE_PPO_OBS_CLIP "
            + (c_double(policy.obs_clip) if policy.normalize else "INFINITY"),
            "#ifndef DIFFDRIVE_PPO_ACCUMULATOR",
-           "#define DIFFDRIVE_PPO_ACCUMULATOR double",
+           "#define DIFFDRIVE_PPO_ACCUMULATOR float",
            "#endif",
            "",
            "DIFFDRIVE_API void diffdrive_ppo_act(const float obs[DIFFDRIVE_PPO_N_OBS], "
@@ -109,11 +110,12 @@ def ppo_source(policy: PolicyWeights) -> str:
                 "        " + _array(policy.obs_scale, c_double, per_line=4) + "};"]
     for k, layer in enumerate(layers):
         n_out, n_in = layer.weight.shape
-        out += [f"    static const float w{k}[{n_out}][{n_in}] = {{",
-                "        " + _matrix(layer.weight) + "};",
+        out += [f"    static const float w{k}[{n_in}][{n_out}] = {{  /* transposed: [in][out] */",
+                "        " + _matrix(layer.weight.T) + "};",
                 f"    static const float b{k}[{n_out}] = {{",
                 "        " + _array(layer.bias, c_float, per_line=8) + "};"]
-    out += [f"    float x[{width}], y[{width}];",
+    out += [f"    float x[{width}];",
+            f"    DIFFDRIVE_PPO_ACCUMULATOR y[{width}];",
             "    int i, j;",
             f"    for (i = 0; i < {policy.n_obs}; ++i) {{"]
     if policy.normalize:
@@ -127,17 +129,19 @@ def ppo_source(policy: PolicyWeights) -> str:
     for k, layer in enumerate(layers):
         n_out, n_in = layer.weight.shape
         last = k == len(layers) - 1
-        out += [f"    for (i = 0; i < {n_out}; ++i) {{  /* layer {k}: {layer.activation} */",
-                f"        DIFFDRIVE_PPO_ACCUMULATOR sum = b{k}[i];",
-                "        float v;",
-                f"        for (j = 0; j < {n_in}; ++j) sum += w{k}[i][j] * x[j];",
-                "        v = (float)sum;",
-                f"        y[i] = {_activation_c(layer, 'v')};",
+        out += [f"    /* layer {k}: {n_in} -> {n_out}, {layer.activation} */",
+                f"    for (i = 0; i < {n_out}; ++i) y[i] = b{k}[i];",
+                f"    for (j = 0; j < {n_in}; ++j) {{",
+                "        const DIFFDRIVE_PPO_ACCUMULATOR xj = x[j];",
+                f"        for (i = 0; i < {n_out}; ++i) y[i] += w{k}[j][i] * xj;",
                 "    }"]
-        if not last:
-            out += [f"    for (i = 0; i < {n_out}; ++i) x[i] = y[i];"]
+        if not last:  # the action layer is linear: its clip follows
+            out += [f"    for (i = 0; i < {n_out}; ++i) {{",
+                    "        const float v = (float)y[i];",
+                    f"        x[i] = {_activation_c(layer, 'v')};",
+                    "    }"]
     out += ["    for (i = 0; i < 2; ++i) {",
-            "        float a = " + ("tanhf(y[i]);" if policy.squash else "y[i];"),
+            "        float a = " + ("tanhf((float)y[i]);" if policy.squash else "(float)y[i];"),
             "        action[i] = a < -1.0f ? -1.0f : (a > 1.0f ? 1.0f : a);",
             "    }",
             "}"]
