@@ -27,7 +27,7 @@ import numpy as np
 from agents.policy_weights import Layer, PolicyWeights
 from diffdrive_gym.envs import task as line_task
 from diffdrive_gym.export_c import c_double
-from diffdrive_gym.layout import check_hub_force
+from diffdrive_gym.layout import STATE_NAMES, check_hub_force
 
 EXPECTED_OBSERVATION = (
     "cross_track_error", "sin_heading_error", "cos_heading_error", "speed_error", "yaw_rate",
@@ -189,9 +189,11 @@ def observation_source() -> str:
 
 def lqr_source(hub_force: str = "wheel") -> str:
     """C99 of the LQR agent with its default settings for ``hub_force``."""
-    from agents.lqr import _CURRENTS, _RATES, LQRAgent
+    from agents.lqr import LQRAgent
 
     agent = LQRAgent(hub_force=check_hub_force(hub_force))
+    rates = [STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot")]
+    currents = [STATE_NAMES.index("i1"), STATE_NAMES.index("i2")]
     design, settings = agent.design, agent.settings
     gain = design.gain
     if gain.shape != (2, 8):
@@ -201,8 +203,8 @@ def lqr_source(hub_force: str = "wheel") -> str:
     return _LQR_TEMPLATE.format(
         hub_force=hub_force,
         gain=rows,
-        rate0=_array(design.state[_RATES], c_double),
-        current0=_array(design.state[_CURRENTS], c_double),
+        rate0=_array(design.state[rates], c_double),
+        current0=_array(design.state[currents], c_double),
         volts0=_array(design.volts, c_double),
         v_ref=c_double(settings.v_ref),
         v_max=c_double(settings.v_max),

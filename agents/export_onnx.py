@@ -16,9 +16,14 @@ numpy code). ``onnx.checker.check_model(full_check=True)`` validates opset and s
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from agents.policy_weights import PolicyWeights
+
+if TYPE_CHECKING:
+    import onnx
 
 OPSET = 17
 """ONNX opset of the exported graph (onnxruntime >= 1.13 runs it)."""
@@ -26,7 +31,7 @@ INPUT_NAME = "obs"
 OUTPUT_NAME = "action"
 
 
-def policy_onnx(policy: PolicyWeights):
+def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
     """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_obs), output
     ``action`` float32 (batch, n_actions); checked with ``onnx.checker`` (full check)."""
     import onnx
@@ -87,9 +92,3 @@ def policy_onnx(policy: PolicyWeights):
     onnx.checker.check_model(model, full_check=True)
     return model
 
-
-def write_policy_onnx(policy: PolicyWeights, path) -> None:
-    """Write :func:`policy_onnx` to ``path``."""
-    import onnx
-
-    onnx.save_model(policy_onnx(policy), str(path))

@@ -204,16 +204,18 @@ def test_headers_are_header_only_c99(exported, tmp_path):
 # ------------------------------------------------------------------------ the controllers
 
 
-def measured_observation(lib, batch, j: int) -> np.ndarray:
-    """The C encoder's observation of robot j of a RobotBatch, from its measurements."""
-    s, p, memory, errors = batch.states[j], batch.params[j], batch.memory[j], batch.errors[j]
-    r, w = p[PARAMETER_NAMES.index("r")], p[PARAMETER_NAMES.index("w")]
-    yaw_rate = r / (2.0 * w) * (s[5] - s[6])
+def measured_observation(lib, state: np.ndarray, params: np.ndarray, info: dict,
+                         previous_action: np.ndarray, integral: float) -> np.ndarray:
+    """The C encoder's observation from the robot's measurements (SI units)."""
+    r, w = params[PARAMETER_NAMES.index("r")], params[PARAMETER_NAMES.index("w")]
+    rates = [STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot")]
+    currents = [STATE_NAMES.index("i1"), STATE_NAMES.index("i2")]
+    yaw_rate = r / (2.0 * w) * (state[rates[0]] - state[rates[1]])
     obs = np.empty(12, dtype=np.float32)
-    lib.diffdrive_line_observation(errors[0], errors[1], errors[2], yaw_rate,
-                                   np.ascontiguousarray(s[5:7]), np.ascontiguousarray(s[7:9]),
-                                   np.ascontiguousarray(memory[1:3]), memory[0],
-                                   batch.task.v_ref, r, obs)
+    lib.diffdrive_line_observation(
+        info["cross_track_error"], info["heading_error"], info["speed"], yaw_rate,
+        np.ascontiguousarray(state[rates]), np.ascontiguousarray(state[currents]),
+        np.ascontiguousarray(previous_action, dtype=np.float64), integral, 2.0, r, obs)
     return obs
 
 
@@ -235,15 +237,24 @@ def real_observations(n_envs: int = 25, n_steps: int = 400, seed: int = 0) -> np
 
 
 def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
-    env = gym.make(diffdrive_gym.ENV_ID).unwrapped
+    """The measurements are the env's state (wheel rates, currents), its info (errors) and
+    what the robot keeps itself (last action, the clipped integral of e dt)."""
+    env = gym.make(diffdrive_gym.ENV_ID)  # v_ref 2 m/s, control_dt 0.05 s
+    batch = env.unwrapped.batch  # the simulated robot's true state (n = 1)
     rng = np.random.default_rng(3)
     compared = 0
     for episode in range(3):
-        obs, _ = env.reset(seed=episode)
+        obs, info = env.reset(seed=episode)
+        previous, integral = np.zeros(2), 0.0
         for _ in range(150):
-            np.testing.assert_array_equal(measured_observation(lib, env.batch, 0), obs)
+            encoded = measured_observation(lib, batch.states[0], batch.params[0], info,
+                                           previous, integral)
+            np.testing.assert_array_equal(encoded, obs)
             compared += 1
-            obs, _, terminated, _, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            action = rng.uniform(-1.2, 1.2, 2).astype(np.float32)  # some beyond the clip
+            obs, _, terminated, _, info = env.step(action)
+            previous = np.clip(action.astype(np.float64), -1.0, 1.0)
+            integral = min(max(integral + info["cross_track_error"] * 0.05, -2.0), 2.0)
             if terminated:
                 break
     assert compared > 100
