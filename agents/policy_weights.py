@@ -104,12 +104,13 @@ class PolicyWeights:
 def default_stats_path(model_path: str | os.PathLike) -> Path:
     """Where the VecNormalize statistics of a model file are looked for.
 
-    ``<stem>_vecnormalize.pkl`` beside the model (how the shipped policy is stored), else
-    ``vecnormalize.pkl`` beside it (``agents.ppo.PPOAgent``'s default and SB3 zoo's).
+    ``vecnormalize.pkl`` beside the model (what ``scripts/train_ppo.py`` writes and
+    ``agents.ppo.PPOAgent`` reads by default), else ``<stem>_vecnormalize.pkl`` beside it
+    (how the shipped policy is stored).
     """
     model_path = Path(model_path)
-    named = model_path.with_name(f"{model_path.stem}_vecnormalize.pkl")
-    return named if named.is_file() else model_path.with_name("vecnormalize.pkl")
+    plain = model_path.with_name("vecnormalize.pkl")
+    return plain if plain.is_file() else model_path.with_name(f"{model_path.stem}_vecnormalize.pkl")
 
 
 def check_ppo_file(model_path: str | os.PathLike) -> Path:
