@@ -21,6 +21,7 @@ doubles, the shortest round-tripping form for float32 weights).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -81,7 +82,7 @@ def ppo_source(policy: PolicyWeights) -> str:
     arch = " -> ".join([str(policy.n_obs)]
                        + [f"{layer.weight.shape[0]} {layer.activation}" for layer in layers])
     width = max(policy.n_obs, *(layer.weight.shape[0] for layer in layers))
-    out = [f"/* PPO actor from {policy.source!s}:\n"
+    out = [f"/* PPO actor from {Path(policy.source).name}:\n"
            f" *   {arch}{' -> tanh' if policy.squash else ''} -> clip to [-1, 1].\n"
            " * Normalisation (VecNormalize): o = clip((obs - mean) * scale, -clip, clip) in\n"
            " * double, then float; layers in float, each output summed in input order\n"
@@ -221,7 +222,7 @@ def controllers_header(policy: PolicyWeights, hub_force: str = "wheel") -> str:
     """The text of ``diffdrive_controllers.h``: observation encoder, LQR, PPO."""
     check_hub_force(hub_force)
     return "\n\n".join([
-        _HEADER_TOP.format(hub_force=hub_force, source=policy.source),
+        _HEADER_TOP.format(hub_force=hub_force, source=Path(policy.source).name),
         observation_source(),
         lqr_source(hub_force),
         ppo_source(policy),

@@ -16,6 +16,7 @@ numpy code). ``onnx.checker.check_model(full_check=True)`` validates opset and s
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -87,8 +88,8 @@ def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)],
                               producer_name="diffdrive-gym")
     model.ir_version = 8  # the IR of opset 17; older runtimes read it
-    model.doc_string = (f"Deterministic PPO actor from {policy.source} with VecNormalize "
-                        "observation normalisation and the action clip folded in.")
+    model.doc_string = (f"Deterministic PPO actor from {Path(policy.source).name} with "
+                        "VecNormalize observation normalisation and the action clip folded in.")
     onnx.checker.check_model(model, full_check=True)
     return model
 

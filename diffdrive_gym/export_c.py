@@ -168,13 +168,14 @@ _MODEL_TEMPLATE = r"""/* diffdrive_model.h -- the differential-drive robot of di
  * derivation in diffdrive_gym/model.py; do not edit. Header-only, needs <math.h> (-lm).
  *
  * Model: a two-wheeled robot rolling without slipping on the plane. Wheel-base centre Cw
- * at (x, y), heading theta about the vertical; wheel 1 at -w (left of travel is +y), wheel
- * 2 at +w across the axle, wheel angles phi1, phi2 (solid cylinders of mass m_w, radius r,
- * thickness t_w); a body of mass m_b and yaw inertia Izz whose centre of mass is d ahead
- * of the axle; a DC motor per wheel, L i' = V - K phi' - R i, torque K i, applied at the
- * hub as a force along the heading of magnitude {law}
- * (hub_force = "{hub_force}"). The rolling constraints are eliminated (the wheel rates are
- * the independent speeds), so the state is minimal:
+ * at (x, y), heading theta about the vertical; wheel 1 a distance w to the right of Cw
+ * (-w R.y), wheel 2 a distance w to its left (+w R.y), wheel angles phi1, phi2 (solid
+ * cylinders of mass m_w, radius r, thickness t_w); a body of mass m_b and yaw inertia Izz
+ * whose centre of mass is d ahead of the axle; a DC motor per wheel, L i' = V - K phi' - R i,
+ * torque K i, applied at the hub as a force along the heading of magnitude
+ *   {law}   (hub_force = "{hub_force}").
+ * The rolling constraints are eliminated (the wheel rates are the independent speeds), so
+ * the state is minimal:
  *
  *   state  (9):  {state_list}
  *                (m, m, rad, rad, rad, rad/s, rad/s, A, A)
