@@ -278,6 +278,11 @@ def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported
     assert np.abs(c_actions - expected).max() <= 1e-5
     assert np.abs(onnx_actions - expected).max() <= 1e-5
     assert np.abs(expected).max() > 0.1  # not a trivial policy
+    import onnx
+
+    model = onnx.load(str(exported / "ppo_policy.onnx"))
+    onnx.checker.check_model(model, full_check=True)
+    assert [op.version for op in model.opset_import] == [17]
     inputs, outputs = session.get_inputs()[0], session.get_outputs()[0]
     assert (inputs.name, inputs.type, inputs.shape[1]) == ("obs", "tensor(float)", 12)
     assert (outputs.name, outputs.type, outputs.shape[1]) == ("action", "tensor(float)", 2)
@@ -322,19 +327,37 @@ def python_episode(agent_name: str, hub_force: str = "wheel") -> np.ndarray:
     return np.array(errors)
 
 
-def test_example_builds_warning_free_and_matches_the_python_episode(exported):
+def run_example(directory: Path) -> tuple[np.ndarray, str]:
+    """Build example.c warning-free and run it: its rows (t, e_ppo, e_lqr) and output."""
     build = subprocess.run([compiler(), *CFLAGS, "example.c", "-lm", "-o", "example"],
-                           cwd=exported, capture_output=True, text=True)
+                           cwd=directory, capture_output=True, text=True)
     assert build.returncode == 0 and build.stderr == "", build.stderr
-    run = subprocess.run([str(exported / "example")], capture_output=True, text=True,
+    run = subprocess.run([str(directory / "example")], capture_output=True, text=True,
                          check=True, timeout=30)
     rows = np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()
                      if not line.startswith("#")])
     assert rows.shape == (21, 3)
     np.testing.assert_allclose(rows[:, 0], np.arange(21.0))
+    return rows, run.stdout
+
+
+def test_example_builds_warning_free_and_matches_the_python_episode(exported):
+    rows, output = run_example(exported)
     assert np.abs(rows[:, 1] - python_episode("ppo")).max() <= 1e-6
     assert np.abs(rows[:, 2] - python_episode("lqr")).max() <= 1e-6
-    assert "17 RK4 substeps" in run.stdout  # the env's count (core.stable_substeps)
+    assert "17 RK4 substeps" in output  # the env's count (core.stable_substeps)
+
+
+def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
+    """--hub-force seed: the model, the LQR design and example.c all follow the law."""
+    export(tmp_path / "seed", hub_force="seed")
+    rows, output = run_example(tmp_path / "seed")
+    assert "hub_force seed" in output
+    assert np.abs(rows[:, 2] - python_episode("lqr", "seed")).max() <= 1e-6
+    # The shipped policy was trained on the "wheel" law; under "seed" it weaves by +-0.2 m,
+    # a loop that amplifies the float32 rounding differences between C and torch (<= 4e-7
+    # per action) to about 3e-5 m in 20 s. The LQR column checks the law's export exactly.
+    assert np.abs(rows[:, 1] - python_episode("ppo", "seed")).max() <= 1e-3
 
 
 def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
