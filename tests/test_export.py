@@ -381,7 +381,8 @@ def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
                                                       "activation_fn": activation}, seed=0)
         model.save(tmp_path / "model.zip")
         venv.save(tmp_path / "vecnormalize.pkl")
-        agent = PPOAgent(tmp_path / "model.zip", tmp_path / "vecnormalize.pkl")
+        agent = PPOAgent(model_path=tmp_path / "model.zip",
+                         stats_path=tmp_path / "vecnormalize.pkl")
         expected = np.array([agent.act(o) for o in observations])
         weights = load_policy_weights(tmp_path / "model.zip")
         assert [layer.weight.shape[0] for layer in weights.hidden] == net_arch
