@@ -33,7 +33,8 @@ def make_task(task_class: type[TrackingTask], task: TrackingTask | None,
     """``task`` (with ``settings`` applied) or ``task_class(**settings)``; unknown setting
     names raise a ValueError listing the allowed ones."""
     if task is None:
-        return task_class().replace(**settings)
+        task_class.check_names(settings)
+        return task_class(**settings)
     if not isinstance(task, TrackingTask):
         raise ValueError(f"task must be a TrackingTask such as LineTask, got {task!r}")
     return task.replace(**settings) if settings else task

@@ -265,14 +265,19 @@ class TrackingTask:
     def _set(self, name: str, value: Any) -> None:
         object.__setattr__(self, name, value)
 
-    def replace(self, **changes: Any) -> TrackingTask:
-        """A copy with some settings changed (validated again); unknown names raise."""
-        fields = [f.name for f in dataclasses.fields(self)]
-        unknown = sorted(set(changes) - set(fields))
+    @classmethod
+    def check_names(cls, settings: Mapping[str, Any]) -> None:
+        """UnknownSettingError (a TypeError and a ValueError) for a name that is no field."""
+        fields = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(settings) - set(fields))
         if unknown:
             raise UnknownSettingError(
                 f"got an unexpected keyword argument {unknown[0]!r}: not a setting of "
-                f"{type(self).__name__} (unknown: {unknown}); settings: {fields}")
+                f"{cls.__name__} (unknown: {unknown}); settings: {fields}")
+
+    def replace(self, **changes: Any) -> TrackingTask:
+        """A copy with some settings changed (validated again); unknown names raise."""
+        self.check_names(changes)
         return dataclasses.replace(self, **changes)
 
     # The parts ---------------------------------------------------------------------------
