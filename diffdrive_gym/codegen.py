@@ -236,6 +236,13 @@ def _module_path(hub_force: str, functions: Sequence[Callable | str],
             f"diffdrive_gym_kernels_{hub_force}_{key}", sources, block)
 
 
+def module_path(hub_force: str, functions: Sequence[Callable | str],
+                constants: Mapping[str, int | float] | None = None) -> Path:
+    """The cache file :func:`load_kernels` would use for these inputs (no sympy, no
+    compilation): its name is the hash of every input, so an edit gives another file."""
+    return _module_path(hub_force, functions, dict(constants or {}))[0]
+
+
 def _ensure_written(path: Path, hub_force: str, block: str, sources: Sequence[str]) -> None:
     if cache.read_checksummed(path) is None:
         _purge_numba_cache(path)

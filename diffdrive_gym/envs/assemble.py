@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 
 from diffdrive_gym import core
-from diffdrive_gym.codegen import load_kernels
+from diffdrive_gym.codegen import load_kernels, module_path
 from diffdrive_gym.envs import step
 from diffdrive_gym.envs.slots import SLOT_CONSTANTS
 from diffdrive_gym.envs.task import TrackingTask
@@ -169,18 +170,29 @@ class TaskKernels:
 _compiled: dict[tuple, TaskKernels] = {}
 
 
+def _module_inputs(task: TrackingTask) -> tuple[list[Callable | str], dict[str, int], Layout]:
+    generated, constants, layout = _sources(task)
+    reference = task.reference
+    functions: list[Callable | str] = [
+        core.rk4_step, step.clip, *reference.helpers, reference.errors,
+        *_functions(task), *generated, step.measure, step.next_uniform,
+        step.next_gaussian, step.sense, step.delayed, step.observe_rows, step.step_batch,
+    ]
+    return functions, {**SLOT_CONSTANTS, **constants}, layout
+
+
+def task_module_path(task: TrackingTask, hub_force: str) -> Path:
+    """Where the task's compiled module is cached (its name hashes every input)."""
+    functions, constants, _ = _module_inputs(task)
+    return module_path(hub_force, functions, constants)
+
+
 def task_kernels(task: TrackingTask, hub_force: str) -> TaskKernels:
     """The compiled step for ``task`` under ``hub_force`` (cached per task structure)."""
-    generated, constants, layout = _sources(task)
+    functions, constants, layout = _module_inputs(task)
     key = (layout.structure, hub_force)
     if key not in _compiled:
-        reference = task.reference
-        functions: list[Callable | str] = [
-            core.rk4_step, step.clip, *reference.helpers, reference.errors,
-            *_functions(task), *generated, step.measure, step.next_uniform,
-            step.next_gaussian, step.sense, step.delayed, step.observe_rows, step.step_batch,
-        ]
-        module = load_kernels(hub_force, functions, {**SLOT_CONSTANTS, **constants})
+        module = load_kernels(hub_force, functions, constants)
         _compiled[key] = TaskKernels(
             module, layout, task.observation_names(),
             tuple(t.name for t in task.reward_terms()), task.termination_reasons())
