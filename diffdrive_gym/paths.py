@@ -351,8 +351,7 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
     max_curvature (sign random) at rate max_sharpness (1/m^2), an arc of length
     U(arc_length) m, a ramp back to 0, and again, until ``length`` (m) is reached; the
     samples are exactly ``ds`` (m) apart and the path is at least ``length`` long.
-    Heading = integral of k, position = integral of (cos, sin)(heading) (trapezoid rule
-    on a grid 16 times finer than ds).
+    Heading = integral of k (exact), position = the arc chords between samples.
     """
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -384,17 +383,27 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
 def _integrate_curvature(knots_s, knots_k, heading0: float, n_segments: int, ds: float):
     """Samples (x, y, heading, curvature), each (n_segments + 1,), of the curve from the
     origin with initial heading ``heading0`` (rad) whose curvature is the piecewise-linear
-    interpolant of (knots_s m, knots_k 1/m): heading and position by the trapezoid rule on
-    a grid 16 times finer than ds."""
-    fine = 16
-    h = ds / fine
-    s_fine = np.arange(n_segments * fine + 1) * h
-    k_fine = np.interp(s_fine, knots_s, knots_k)
-    heading = heading0 + np.concatenate([[0.0], np.cumsum(0.5 * h * (k_fine[1:] + k_fine[:-1]))])
-    c, sn = np.cos(heading), np.sin(heading)
-    x = np.concatenate([[0.0], np.cumsum(0.5 * h * (c[1:] + c[:-1]))])
-    y = np.concatenate([[0.0], np.cumsum(0.5 * h * (sn[1:] + sn[:-1]))])
-    return x[::fine], y[::fine], heading[::fine], k_fine[::fine]
+    interpolant of (knots_s m, knots_k 1/m). The heading is its exact integral (piecewise
+    quadratic); each step between samples is the chord of the circular arc with the
+    step's heading change, exact for constant curvature (within O(ds^3 dk/ds) at the
+    clothoid ramps)."""
+    knots_s = np.asarray(knots_s, dtype=np.float64)
+    knots_k = np.asarray(knots_k, dtype=np.float64)
+    s = np.arange(n_segments + 1) * ds
+    curvature = np.interp(s, knots_s, knots_k)
+    widths = np.diff(knots_s)
+    at_knots = np.concatenate([[0.0], np.cumsum(0.5 * widths * (knots_k[1:] + knots_k[:-1]))])
+    piece = np.clip(np.searchsorted(knots_s, s, side="right") - 1, 0, len(knots_s) - 2)
+    into = s - knots_s[piece]
+    slope = np.divide(knots_k[piece + 1] - knots_k[piece], widths[piece],
+                      out=np.zeros_like(into), where=widths[piece] > 0)
+    heading = heading0 + at_knots[piece] + knots_k[piece] * into + 0.5 * slope * into**2
+    turn = np.diff(heading)
+    chord = ds * np.sinc(turn / (2.0 * np.pi))  # np.sinc(x) = sin(pi x) / (pi x)
+    middle = heading[:-1] + 0.5 * turn
+    x = np.concatenate([[0.0], np.cumsum(chord * np.cos(middle))])
+    y = np.concatenate([[0.0], np.cumsum(chord * np.sin(middle))])
+    return x, y, heading, curvature
 
 
 def circle_waypoints(radius: float = 5.0, n: int = 64, turns: float = 1.0) -> np.ndarray:
