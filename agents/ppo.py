@@ -19,10 +19,31 @@ STATS_NAME = "vecnormalize.pkl"
 """The statistics' file name that ``scripts/train_ppo.py`` writes beside ``model.zip``."""
 
 
-def shipped_policy_files() -> tuple[Path, Path]:
-    """Paths of the packaged model and its observation-normalisation statistics."""
+SHIPPED_POLICIES: dict[str, str] = {
+    "DiffDriveLine-v0": "ppo_diffdrive",
+    "DiffDriveLine-v1": "ppo_line_v1",
+    "DiffDriveLineRandomized-v1": "ppo_line_v1",
+}
+"""Env id -> the stem of the policy shipped for it (``<stem>.zip``, ``<stem>.json``,
+``<stem>_vecnormalize.pkl`` in ``agents/policies``); other envs get the v0 line policy,
+which then refuses them if they differ from what it was trained on."""
+
+
+def shipped_policy_files(env_id: str | None = None) -> tuple[Path, Path]:
+    """Paths of the packaged model for ``env_id`` (default: DiffDriveLine-v0) and its
+    observation-normalisation statistics."""
     root = Path(__file__).resolve().parent / POLICY_DIR  # package data, installed with agents
-    return root / MODEL_FILE, root / STATS_FILE
+    stem = SHIPPED_POLICIES.get(env_id or "", Path(MODEL_FILE).stem)
+    return root / f"{stem}.zip", root / f"{stem}_vecnormalize.pkl"
+
+
+def _env_id(env: Any) -> str | None:
+    if env is None:
+        return None
+    from agents.base import unwrap_env
+
+    spec = getattr(unwrap_env(env), "spec", None)
+    return getattr(spec, "id", None)
 
 
 def metadata_path(model_path: str | os.PathLike) -> Path:
@@ -47,7 +68,8 @@ class PPOAgent(Agent):
     Args:
         env: the env it will run in (see :class:`agents.base.Agent`); default: the
             default line env.
-        model_path: an SB3 ``model.zip``; default: the policy shipped with the package.
+        model_path: an SB3 ``model.zip``; default: the policy shipped for the env's id
+            (``SHIPPED_POLICIES``; the v0 line policy without an env).
         stats_path: the VecNormalize statistics saved beside it (``vecnormalize.pkl``);
             default: the shipped one or the file beside ``model_path``.
         **settings: settings of the default line env when ``env`` is not given.
@@ -65,7 +87,7 @@ class PPOAgent(Agent):
         from stable_baselines3 import PPO
 
         if model_path is None:
-            model_path, default_stats = shipped_policy_files()
+            model_path, default_stats = shipped_policy_files(_env_id(env))
         else:
             default_stats = Path(model_path).with_name(STATS_NAME)
         model_path = Path(model_path)

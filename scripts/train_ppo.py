@@ -60,8 +60,8 @@ class FixedSetEvalCallback(EvalCallback):
 
 
 def make_env(env_id: str, n_envs: int, normalize: dict | bool, training: bool,
-             seed: int) -> VecNormalize:
-    venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id))
+             seed: int, env_kwargs: dict[str, Any]) -> VecNormalize:
+    venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id, **env_kwargs))
     venv.seed(seed)
     options = normalize if isinstance(normalize, dict) else {}
     if not normalize:
@@ -78,14 +78,16 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     timesteps = int(args.timesteps or hyperparams.pop("n_timesteps"))
     hyperparams.pop("n_timesteps", None)
     normalize = hyperparams.pop("normalize", False)
+    env_kwargs = dict(hyperparams.pop("env_kwargs", None) or {})
     policy = hyperparams.pop("policy")
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed)
+    env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed,
+                   env_kwargs=env_kwargs)
     eval_env = make_env(args.env_id, args.eval_episodes, normalize, training=False,
-                        seed=EVAL_SEED)
+                        seed=EVAL_SEED, env_kwargs=env_kwargs)
     model = PPO(policy, env, seed=args.seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **hyperparams)
     eval_every = max(1, args.eval_every // n_envs)
@@ -110,7 +112,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "seed": args.seed,
         "wall_time_s": wall, "steps_per_s": model.num_timesteps / wall,
         "best_mean_eval_reward": float(callbacks[0].best_mean_reward),
-        "config": str(args.config), "torch_threads": args.threads,
+        "config": str(args.config), "env_kwargs": env_kwargs, "torch_threads": args.threads,
     }
     write_atomically(out / "train_summary.json", json.dumps(summary, indent=2) + "\n")
     return summary

@@ -53,7 +53,10 @@ NOISE_UNITS = {"cross_track_error": "m", "heading_error": "rad", "wheel_rates": 
 
 ACTION_RATE_WEIGHT_V1 = 0.5
 """The v1 tasks' action-rate penalty weight: a policy that flips its commands by 0.34
-every step (the v0 PPO's limit cycle) loses about 8 % of its reward."""
+every step (the v0 PPO's limit cycle) loses 48 % of its reward, one whose commands move
+by 0.01 per step 5 %."""
+ACTION_RATE_SCALE = 0.1
+"""Per-step change of the action at which the action-rate penalty reaches 1 - 1/e."""
 
 LOW_COST_ROBOT: dict[str, Any] = {
     "observation_noise": {
@@ -116,6 +119,7 @@ class TrackingTask:
         max_heading_error: rad, terminate beyond this |heading error|.
         track_weight, heading_weight: weights of the tracking and heading rewards
             (adding up to at most 1).
+        track_length: m, the tracking reward's length scale, exp(-abs(e) / track_length).
         effort_weight: the effort penalty's weight, in [0, 1].
         action_rate_weight: the action-rate penalty's weight, in [0, 1] (0: no term).
         observation_noise: standard deviations of Gaussian sensor noise, per measured
@@ -146,6 +150,7 @@ class TrackingTask:
     max_cross_track: float = 2.0
     max_heading_error: float = math.pi / 2
     track_weight: float = 0.7
+    track_length: float = TRACK_LENGTH
     heading_weight: float = 0.3
     effort_weight: float = 0.1
     action_rate_weight: float = 0.0
@@ -162,14 +167,15 @@ class TrackingTask:
     RESET_OPTIONS: ClassVar[tuple[str, ...]] = ("motor_constants", "initial_pose")
     EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
         "motor_constant_range", "start_offset", "start_heading", "v_ref", "max_cross_track",
-        "max_heading_error", "track_weight", "heading_weight", "effort_weight",
+        "max_heading_error", "track_weight", "track_length", "heading_weight", "effort_weight",
         "action_rate_weight", "observation_noise", "encoder_resolution",
     )
     """Settings that may change between episodes (``set_attr``); the others are fixed
     when the env is made (they decide the compiled step or the substep count)."""
 
     def __post_init__(self) -> None:
-        for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error"):
+        for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error",
+                     "track_length"):
             self._set(name, positive_number(name, getattr(self, name)))
         for name in ("start_offset", "start_heading", "track_weight", "heading_weight",
                      "effort_weight", "action_rate_weight"):
@@ -320,13 +326,14 @@ class TrackingTask:
         parts = [
             RewardTerm("speed", terms.speed_gate, 1.0, "gate", {"width": SPEED_WIDTH}),
             RewardTerm("track", terms.track_reward, self.track_weight, "sum",
-                       {"length": TRACK_LENGTH}),
+                       {"length": self.track_length}),
             RewardTerm("heading", terms.heading_reward, self.heading_weight, "sum"),
             RewardTerm("effort", terms.effort_penalty, self.effort_weight, "penalty"),
         ]
         if self.action_rate_weight > 0:
             parts.append(RewardTerm("action_rate", terms.action_rate_penalty,
-                                    self.action_rate_weight, "penalty"))
+                                    self.action_rate_weight, "penalty",
+                                    {"scale": ACTION_RATE_SCALE}))
         return (*parts, *self.extra_rewards)
 
     def termination_terms(self) -> tuple[TerminationTerm, ...]:

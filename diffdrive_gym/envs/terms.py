@@ -265,10 +265,12 @@ def effort_penalty(s, p, settings, errors, memory, action):
 
 
 @kernel()
-def action_rate_penalty(s, p, settings, errors, memory, action):
-    """(|a1 - a1_prev| + |a2 - a2_prev|) / 4, in [0, 1]: how much the action changed."""
-    return 0.25 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
-                   + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
+def action_rate_penalty(s, p, settings, errors, memory, action, scale):
+    """1 - exp(-rate / scale), rate = (abs(a1 - a1_prev) + abs(a2 - a2_prev)) / 2 per step,
+    in [0, 1): how much the commanded action changed."""
+    rate = 0.5 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
+                  + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
+    return 1.0 - math.exp(-rate / scale)
 
 
 # Termination terms ---------------------------------------------------------------------
