@@ -22,6 +22,7 @@ DiffDriveLine-v0:
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_length: 0.02
+    action_rate_scale: 0.2
   n_envs: 32
   n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'

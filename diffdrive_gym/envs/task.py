@@ -122,6 +122,7 @@ class TrackingTask:
         track_length: m, the tracking reward's length scale, exp(-abs(e) / track_length).
         effort_weight: the effort penalty's weight, in [0, 1].
         action_rate_weight: the action-rate penalty's weight, in [0, 1] (0: no term).
+        action_rate_scale: the per-step action change at which that penalty is 1 - 1/e.
         observation_noise: standard deviations of Gaussian sensor noise, per measured
             quantity in physical units: ``cross_track_error`` m, ``heading_error`` rad,
             ``wheel_rates`` rad/s (each encoder), ``currents`` A (each motor). Drawn per
@@ -154,6 +155,7 @@ class TrackingTask:
     heading_weight: float = 0.3
     effort_weight: float = 0.1
     action_rate_weight: float = 0.0
+    action_rate_scale: float = ACTION_RATE_SCALE
     observation_noise: Mapping[str, float] = dataclasses.field(default_factory=FrozenMapping)
     action_delay: int | tuple[int, int] = 0
     encoder_resolution: int = 0
@@ -168,14 +170,14 @@ class TrackingTask:
     EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
         "motor_constant_range", "start_offset", "start_heading", "v_ref", "max_cross_track",
         "max_heading_error", "track_weight", "track_length", "heading_weight", "effort_weight",
-        "action_rate_weight", "observation_noise", "encoder_resolution",
+        "action_rate_weight", "action_rate_scale", "observation_noise", "encoder_resolution",
     )
     """Settings that may change between episodes (``set_attr``); the others are fixed
     when the env is made (they decide the compiled step or the substep count)."""
 
     def __post_init__(self) -> None:
         for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error",
-                     "track_length"):
+                     "track_length", "action_rate_scale"):
             self._set(name, positive_number(name, getattr(self, name)))
         for name in ("start_offset", "start_heading", "track_weight", "heading_weight",
                      "effort_weight", "action_rate_weight"):
@@ -333,7 +335,7 @@ class TrackingTask:
         if self.action_rate_weight > 0:
             parts.append(RewardTerm("action_rate", terms.action_rate_penalty,
                                     self.action_rate_weight, "penalty",
-                                    {"scale": ACTION_RATE_SCALE}))
+                                    {"scale": self.action_rate_scale}))
         return (*parts, *self.extra_rewards)
 
     def termination_terms(self) -> tuple[TerminationTerm, ...]:
