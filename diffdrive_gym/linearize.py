@@ -45,6 +45,7 @@ from diffdrive_gym.layout import (
     check_hub_force,
 )
 from diffdrive_gym.params import RobotParams
+from diffdrive_gym.validation import finite_vector
 
 _RATES = [STATE_NAMES.index("phi1_dot"), STATE_NAMES.index("phi2_dot")]
 _CURRENTS = [STATE_NAMES.index("i1"), STATE_NAMES.index("i2")]
@@ -105,16 +106,6 @@ def jacobian_function(hub_force: str = "wheel") -> JacobianFunction:
     return evaluate
 
 
-def _vector(name: str, value: np.ndarray, length: int) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        array = np.full(length + 1, np.nan)
-    if array.shape != (length,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be {length} finite numbers, got {value!r}")
-    return array
-
-
 def jacobians(
     state: np.ndarray,
     volts: np.ndarray,
@@ -127,11 +118,11 @@ def jacobians(
     (11,) array in ``layout.PARAMETER_NAMES`` order (default: the post's robot).
     """
     check_hub_force(hub_force)
-    state = _vector("state", state, N_STATES)
-    volts = _vector("volts", volts, N_INPUTS)
+    state = finite_vector("state", state, N_STATES)
+    volts = finite_vector("volts", volts, N_INPUTS)
     if params is None or isinstance(params, RobotParams):
         params = RobotParams.coerce(params).to_array()
-    params = _vector("params", params, N_PARAMETERS)
+    params = finite_vector("params", params, N_PARAMETERS)
     _, a, b = jacobian_function(hub_force)(state, volts, params)
     return a, b
 
