@@ -79,27 +79,10 @@ PATH = references.Reference(
 
 
 @kernel()
-def curvature_here(s, p, settings, errors, memory, action, scale):
-    """Path curvature at the robot's projection / scale (1/m / 1/m), left turn > 0."""
-    return errors[ERR_CURVATURE] / scale
-
-
-@kernel()
-def curvature_ahead_1(s, p, settings, errors, memory, action, scale):
-    """Path curvature 1 m ahead / scale."""
-    return errors[ERR_PREVIEW_0] / scale
-
-
-@kernel()
-def curvature_ahead_2(s, p, settings, errors, memory, action, scale):
-    """Path curvature 2 m ahead / scale."""
-    return errors[ERR_PREVIEW_1] / scale
-
-
-@kernel()
-def curvature_ahead_4(s, p, settings, errors, memory, action, scale):
-    """Path curvature 4 m ahead / scale."""
-    return errors[ERR_PREVIEW_2] / scale
+def curvature_reading(s, p, settings, errors, memory, action, slot, scale):
+    """The path's curvature in errors slot ``slot`` (ERR_CURVATURE: at the robot,
+    ERR_PREVIEW_k: ahead) / scale (1/m / 1/m), left turn > 0."""
+    return errors[int(slot)] / scale
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,15 +135,16 @@ class PathTask(TrackingTask):
 
     def own_observation_terms(self) -> tuple[ObservationTerm, ...]:
         """The line task's observation, then the path's curvature here and ahead."""
-        scale = {"scale": self.max_curvature}
         unit = f"k / {self.max_curvature:g} 1/m"
         preview = tuple(
-            ObservationTerm(name, function, scale, f"{unit}, {where}", terms.scaled)
-            for name, function, where in (
-                ("curvature", curvature_here, "at the robot"),
-                ("curvature_ahead_1", curvature_ahead_1, "1 m ahead"),
-                ("curvature_ahead_2", curvature_ahead_2, "2 m ahead"),
-                ("curvature_ahead_4", curvature_ahead_4, "4 m ahead")))
+            ObservationTerm(name, curvature_reading,
+                            {"slot": slot, "scale": self.max_curvature}, f"{unit}, {where}",
+                            terms.scaled)
+            for name, slot, where in (
+                ("curvature", ERR_CURVATURE, "at the robot"),
+                ("curvature_ahead_1", ERR_PREVIEW_0, f"{PREVIEW_DISTANCES[0]:g} m ahead"),
+                ("curvature_ahead_2", ERR_PREVIEW_1, f"{PREVIEW_DISTANCES[1]:g} m ahead"),
+                ("curvature_ahead_4", ERR_PREVIEW_2, f"{PREVIEW_DISTANCES[2]:g} m ahead")))
         return (*super().own_observation_terms(), *preview)
 
     def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
