@@ -50,9 +50,9 @@ def export(
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} exists and is not a directory")
     if policy is None:
-        from agents.ppo import shipped_policy_files
+        from agents.ppo import SHIPPED_ENV_ID, shipped_policy_files
 
-        policy, default_stats = shipped_policy_files()
+        policy, default_stats = shipped_policy_files(SHIPPED_ENV_ID)
         stats = stats if stats is not None else default_stats
     try:
         weights = load_policy_weights(policy, stats)

@@ -19,6 +19,8 @@ STATS_NAME = "vecnormalize.pkl"
 """The statistics' file name that ``scripts/train_ppo.py`` writes beside ``model.zip``."""
 
 
+SHIPPED_ENV_ID = "DiffDriveLine-v1"
+"""The env whose shipped policy ``scripts/export.py`` exports by default."""
 SHIPPED_POLICIES: dict[str, str] = {
     "DiffDriveLine-v0": "ppo_diffdrive",
     "DiffDriveLine-v1": "ppo_line_v1",

@@ -27,6 +27,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import diffdrive_gym
 from diffdrive_gym.envs import LineTrackingEnv, LineTrackingVectorEnv
 from diffdrive_gym.envs.task import OBSERVATION_NAMES
+from diffdrive_gym.registration import ENVS
 
 ENV_ID = "DiffDriveLine-v0"
 INFO_KEYS = {"pose", "cross_track_error", "heading_error", "motor_constants", "speed"}
@@ -38,27 +39,32 @@ STRAIGHT = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.0, 0.0)}
 
 @pytest.mark.parametrize("make", [
     pytest.param(lambda: LineTrackingEnv(), id="class"),
-    pytest.param(lambda: gym.make(ENV_ID).unwrapped, id="gym.make.unwrapped"),
     pytest.param(lambda: LineTrackingEnv(params={"d": 0.1}, hub_force="seed"), id="d_seed"),
+    *(pytest.param(lambda env_id=env_id: gym.make(env_id).unwrapped, id=env_id)
+      for env_id in ENVS),
 ])
 def test_gymnasium_env_checker_passes_without_warnings(make) -> None:
+    """Every registered id. (gym.make itself notes, as a DeprecationWarning, that a v0 id
+    has a newer version; that is Gymnasium's notice, not the checker's, so the env is made
+    before warnings become errors.)"""
+    env = make()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = make()
         gym_check_env(env, skip_render_check=True)
-        env.close()
+    env.close()
 
 
 @pytest.mark.parametrize("make", [
     pytest.param(lambda: LineTrackingEnv(), id="class"),
-    pytest.param(lambda: gym.make(ENV_ID).unwrapped, id="gym.make.unwrapped"),
+    *(pytest.param(lambda env_id=env_id: gym.make(env_id).unwrapped, id=env_id)
+      for env_id in ENVS),
 ])
 def test_sb3_env_checker_passes_without_warnings(make) -> None:
+    env = make()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = make()
         sb3_check_env(env, warn=True, skip_render_check=True)
-        env.close()
+    env.close()
 
 
 # ----------------------------------------------------------------- registration, clean

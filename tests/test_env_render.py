@@ -66,12 +66,13 @@ def test_a_reset_starts_the_picture_afresh() -> None:
     np.testing.assert_array_equal(env.render(), first)  # no trail left from before
 
 
-def test_gymnasium_checker_passes_with_rendering() -> None:
+@pytest.mark.parametrize("env_id", ["DiffDriveLine-v1", "DiffDrivePath-v1"])
+def test_gymnasium_checker_passes_with_rendering(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array").unwrapped  # with a spec
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make(ENV_ID, render_mode="rgb_array").unwrapped  # with a spec
         check_env(env)  # includes the render checks (this mode and the others)
-        env.close()
+    env.close()
 
 
 def test_render_without_a_render_mode_warns_and_returns_none() -> None:
