@@ -311,8 +311,10 @@ def test_c_lqr_equals_the_python_agent_over_full_episodes(lib):
     assert largest <= 1e-9
 
 
-def python_episode(agent_name: str, hub_force: str = "wheel") -> np.ndarray:
-    """Cross-track error every second of example.c's episode, by the Python env and agent."""
+def python_episode(agent_name: str, hub_force: str = "wheel",
+                   may_end: bool = False) -> np.ndarray:
+    """Cross-track error every second of example.c's episode, by the Python env and agent
+    (NaN after the episode ends, as example.c prints it, if ``may_end``)."""
     env = gym.make(SHIPPED_ENV_ID, hub_force=hub_force)  # the line task's physics
     agent = make_agent(agent_name, env=env) if agent_name == "lqr" else \
         make_agent(agent_name, env=gym.make(SHIPPED_ENV_ID))  # the policy export.py exports
@@ -320,11 +322,13 @@ def python_episode(agent_name: str, hub_force: str = "wheel") -> np.ndarray:
                                            "initial_pose": (0.0, 0.0, 0.0)})
     agent.reset()
     errors = [info["cross_track_error"]]
+    ended = False
     for step in range(1, 401):
-        obs, _, terminated, _, info = env.step(agent.act(obs))
-        assert not terminated
+        if not ended:
+            obs, _, ended, _, info = env.step(agent.act(obs))
+            assert may_end or not ended
         if step % 20 == 0:
-            errors.append(info["cross_track_error"])
+            errors.append(np.nan if ended else info["cross_track_error"])
     return np.array(errors)
 
 
@@ -356,10 +360,12 @@ def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
     assert "hub_force seed" in output
     assert np.abs(rows[:, 2] - python_episode("lqr", "seed")).max() <= 1e-6
     # The shipped policy was trained on the "wheel" law; under "seed" (wheel-speed time
-    # constants of 0.5 s and 1.4 s instead of 0.03 s) it does not hold the line, so only
-    # the LQR column, designed for the law, checks the export; the C PPO equals the Python
-    # one under the "wheel" law (the tests above).
-    assert np.all(np.isfinite(rows[:, 1]))
+    # constants of 0.5 s and 1.4 s instead of 0.03 s) it weaves off the line, a loop that
+    # amplifies the float32 rounding differences between C and torch (<= 4e-7 per action)
+    # from about 1e-6 m in the first seconds to centimetres after 6 s; the LQR column,
+    # designed for the law, checks the export exactly.
+    python = python_episode("ppo", "seed", may_end=True)
+    assert np.abs(rows[:5, 1] - python[:5]).max() <= 1e-4
 
 
 def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
