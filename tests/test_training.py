@@ -177,3 +177,36 @@ def test_ppo_agent_refuses_an_env_it_was_not_trained_on() -> None:
         make_agent("ppo", env=gym.make("DiffDrivePath-v0"))
     with pytest.raises(ValueError, match="come from the env"):
         make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID), v_ref=2.0)
+
+
+def shipped_v1_episode(env_kwargs: dict, seed: int) -> tuple[float, float, float]:
+    """(steady mean |a_t - a_t-1| per motor, steady RMS cross-track error m, progress m) of
+    the shipped DiffDriveLine-v1 policy in one 20 s episode."""
+    env = gym.make("DiffDriveLine-v1", motor_constant_range=(0.9, 1.1), **env_kwargs)
+    agent = make_agent("ppo", env=env)
+    obs, info = env.reset(seed=seed, options=None if seed else {
+        "motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)})
+    errors, actions, done = [], [], False
+    while not done:
+        action = agent.act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not terminated
+        errors.append(info["cross_track_error"])
+        actions.append(action)
+        done = truncated
+    half = len(errors) // 2
+    roughness = float(np.mean(np.abs(np.diff(np.array(actions)[half:], axis=0))))
+    return roughness, float(np.sqrt(np.mean(np.square(errors[half:])))), float(info["progress"])
+
+
+def test_shipped_v1_policy_is_smooth_and_tolerates_latency() -> None:
+    """Issue targets on three seeded episodes (the post's case and two random starts), so
+    a retrained policy that chatters or falls apart under 50 ms of latency cannot land:
+    nominal roughness <= 0.01 per step and mean steady RMS <= 0.1 cm; one step of delay:
+    mean steady RMS <= 0.5 cm; 95 % of v_ref x 20 s driven."""
+    nominal = np.array([shipped_v1_episode({}, seed) for seed in range(3)])
+    delayed = np.array([shipped_v1_episode({"action_delay": 1}, seed) for seed in range(3)])
+    assert nominal[:, 0].max() <= 0.01
+    assert nominal[:, 1].mean() <= 0.001
+    assert delayed[:, 1].mean() <= 0.005
+    assert nominal[:, 2].min() >= 0.95 * 40.0 and delayed[:, 2].min() >= 0.95 * 40.0
