@@ -128,13 +128,17 @@ def plot(runs: dict, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     written = []
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
-    for ax, name in zip(axes, ("ppo", "lqr"), strict=True):
-        actions = runs["nominal"][name][0]["a"][-40:]  # the post's case, last 2 s
+    v0_env = gym.make("DiffDriveLine-v0", **EVALUATION_RANGE)
+    v0 = run(v0_env, make_agent("ppo", env=v0_env), SEED, POST_CASE)  # the v0 policy
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8))
+    for ax, (label, episode) in zip(axes, (("ppo (v1, shipped)", runs["nominal"]["ppo"][0]),
+                                           ("lqr", runs["nominal"]["lqr"][0]),
+                                           ("ppo (v0 policy)", v0)), strict=True):
+        actions = episode["a"][-40:]  # the post's case, last 2 s
         t = 18.0 + 0.05 * np.arange(1, len(actions) + 1)
         ax.step(t, actions[:, 0], where="post", label="a1 (motor 1)")
         ax.step(t, actions[:, 1], where="post", label="a2 (motor 2)")
-        ax.set_title(f"{name}: steady-state actions, post's case, 18-20 s")
+        ax.set_title(f"{label}: post's case, 18-20 s")
         ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("action (fraction of 24 V)")
