@@ -1,0 +1,27 @@
+"""RL Baselines3 Zoo's own training CLI on the committed YAML (the real client)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> None:
+    """A few thousand steps through ``python -m rl_zoo3.train``: the YAML entry (with its
+    env_kwargs), the Zoo's vectorisation and normalisation, and a saved model."""
+    env_id = "DiffDriveLineRandomized-v1"
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id,
+               "--gym-packages", "diffdrive_gym", "--conf-file",
+               str(REPO / "hyperparams" / "ppo.yml"), "-n", "2048", "--seed", "0",
+               "--log-folder", str(tmp_path), "--eval-freq", "-1", "--n-eval-envs", "1",
+               "--hyperparams", "n_envs:4", "n_steps:256", "batch_size:256"]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path,
+                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-3000:]
+    saved = list(tmp_path.rglob(f"{env_id}.zip"))
+    assert saved, f"no model saved: {sorted(p.name for p in tmp_path.rglob('*'))[:20]}"
+    assert list(tmp_path.rglob("vecnormalize.pkl")), "the YAML's normalize was not applied"
