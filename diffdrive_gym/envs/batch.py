@@ -30,6 +30,7 @@ from diffdrive_gym.envs.slots import (
     N_ERRORS,
     N_MEMORY,
 )
+from diffdrive_gym.envs.step import WORK_LENGTH
 from diffdrive_gym.envs.task import TrackingTask
 from diffdrive_gym.layout import (
     N_STATES,
@@ -44,6 +45,8 @@ from diffdrive_gym.params import RobotParams
 
 _POSE = slice(S_X, S_THETA + 1)
 _MOTOR_CONSTANTS = [P_K1, P_K2]
+_K_SLICE = slice(P_K1, P_K2 + 1)
+assert P_K2 == P_K1 + 1
 
 
 class RobotBatch:
@@ -79,6 +82,8 @@ class RobotBatch:
         self.elapsed = np.zeros(n, dtype=np.int64)
         self.n_substeps = self._substeps(task)
         self._all_active = np.ones(n, dtype=np.bool_)
+        self.work = np.empty(WORK_LENGTH + self.kernels.module.N_CONSTANTS)
+        self._reward_keys = tuple(f"reward_{name}" for name in self.kernels.reward_names)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -176,28 +181,44 @@ class RobotBatch:
             self.states, actions, self.params, self.settings, self.q, self.geometry,
             self.n_substeps, self.memory, self.noise, self.obs, self.reward, self.reward_terms,
             self.status, self.errors, self.elapsed,
-            self._all_active if active is None else active,
+            self._all_active if active is None else active, self.work,
         )
         if code != 0:
             raise ValueError(f"action must be finite (values in [-1, 1]), got "
                              f"{actions[code - 1].tolist()} for env {code - 1}")
 
     def infos(self, rows: slice | int) -> dict[str, Any]:
-        """The info values of ``rows`` (numpy arrays, or numpy scalars for one row)."""
+        """The info values of ``rows``: numpy arrays with a leading robot axis for a slice,
+        numpy scalars and arrays for one robot (an int)."""
+        if isinstance(rows, (int, np.integer)):
+            return self._info_of(int(rows))
         errors = self.errors[rows]
         info = {
             "pose": self.states[rows, _POSE].copy(),
-            "cross_track_error": errors[..., ERR_CROSS_TRACK].copy(),
-            "heading_error": errors[..., ERR_HEADING].copy(),
-            "speed": errors[..., ERR_SPEED].copy(),
-            "progress": errors[..., ERR_PROGRESS].copy(),
-            "motor_constants": self.params[rows][..., _MOTOR_CONSTANTS].copy(),
+            "cross_track_error": errors[:, ERR_CROSS_TRACK].copy(),
+            "heading_error": errors[:, ERR_HEADING].copy(),
+            "speed": errors[:, ERR_SPEED].copy(),
+            "progress": errors[:, ERR_PROGRESS].copy(),
+            "motor_constants": self.params[rows][:, _MOTOR_CONSTANTS],
             "termination_reason": self.status[rows].copy(),
         }
         terms = self.reward_terms[rows]
-        for k, name in enumerate(self.kernels.reward_names):
-            info[f"reward_{name}"] = terms[..., k].copy()
-        if isinstance(rows, (int, np.integer)):
-            info = {key: value[()] if np.ndim(value) == 0 else value
-                    for key, value in info.items()}
+        for k, key in enumerate(self._reward_keys):
+            info[key] = terms[:, k].copy()
+        return info
+
+    def _info_of(self, j: int) -> dict[str, Any]:
+        errors = self.errors[j]  # indexing a row's entries gives numpy scalars (copies)
+        info = {
+            "pose": self.states[j, _POSE].copy(),
+            "cross_track_error": errors[ERR_CROSS_TRACK],
+            "heading_error": errors[ERR_HEADING],
+            "speed": errors[ERR_SPEED],
+            "progress": errors[ERR_PROGRESS],
+            "motor_constants": self.params[j, _K_SLICE].copy(),
+            "termination_reason": self.status[j],
+        }
+        terms = self.reward_terms[j]
+        for k, key in enumerate(self._reward_keys):
+            info[key] = terms[k]  # a numpy scalar (iterating the row would be 8x slower)
         return info

@@ -76,6 +76,9 @@ from diffdrive_gym.layout import (
     V_2,
 )
 
+WORK_LENGTH = 7 * N_STATES + N_ERRORS + 6
+"""Length of the step's scratch vector ``work`` before the model's N_CONSTANTS."""
+
 
 @kernel()
 def clip(value, bound):
@@ -184,9 +187,9 @@ def observe_rows(states, params, settings, q, geometry, memory, noise, obs, erro
 @kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
         "float64[:, ::1], float64[:, ::1], int64, float64[:, ::1], uint64[::1], "
         "float32[:, ::1], float64[::1], float64[:, ::1], int64[::1], float64[:, ::1], "
-        "int64[::1], boolean[::1])")
+        "int64[::1], boolean[::1], float64[::1])")
 def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, noise, obs,
-               reward, reward_terms, status, errors, elapsed, active):
+               reward, reward_terms, status, errors, elapsed, active, work):
     """One control step of every active robot. Returns 0, or 1 + the first active row
     whose action is not finite (and then changes nothing). Actions are clipped to
     [-1, 1] and scaled by v_max; a robot whose state stops being finite is held at its
@@ -196,13 +199,14 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
         if active[j] and not (math.isfinite(actions[j, ACT_1])
                               and math.isfinite(actions[j, ACT_2])):
             return 1 + j
-    scratch = np.empty((6, N_STATES))
-    volts = np.empty(2)
-    action = np.empty(2)
-    applied = np.empty(2)
-    measured_s = np.empty(N_STATES)
-    measured_e = np.empty(N_ERRORS)
-    c = np.empty(N_CONSTANTS)
+    # Scratch vectors as views of ``work`` (allocated once by the batch, WORK_LENGTH +
+    # N_CONSTANTS long): allocating them per call costs more than a one-robot step.
+    scratch = work[:6 * N_STATES].reshape((6, N_STATES))
+    measured_s = work[6 * N_STATES:7 * N_STATES]
+    measured_e = work[7 * N_STATES:7 * N_STATES + N_ERRORS]
+    at = 7 * N_STATES + N_ERRORS
+    volts, action, applied = work[at:at + 2], work[at + 2:at + 4], work[at + 4:at + 6]
+    c = work[at + 6:at + 6 + N_CONSTANTS]
     for j in range(n):
         if not active[j]:
             continue
@@ -234,12 +238,15 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
             reward[j] = 0.0
             reward_terms[j, :] = 0.0
             status[j] = STATUS_NON_FINITE
-        sense(s, params[j], settings_j, errors[j], m_j, noise, j, True, measured_s,
-              measured_e)
-        m_j[MEM_INTEGRAL] = clip(m_j[MEM_INTEGRAL] + measured_e[ERR_CROSS_TRACK] * control_dt,
+        seen_s, seen_e = s, errors[j]  # ideal sensors: the truth, no copy
+        if settings_j[SET_NOISE_ON] > 0.0 or settings_j[SET_ENCODER_TICKS] > 0.0:
+            sense(s, params[j], settings_j, errors[j], m_j, noise, j, True, measured_s,
+                  measured_e)
+            seen_s, seen_e = measured_s, measured_e
+        m_j[MEM_INTEGRAL] = clip(m_j[MEM_INTEGRAL] + seen_e[ERR_CROSS_TRACK] * control_dt,
                                  settings_j[SET_INTEGRAL_LIMIT])
         m_j[MEM_PREVIOUS_ACTION_1] = action[ACT_1]
         m_j[MEM_PREVIOUS_ACTION_2] = action[ACT_2]
-        observe_robot(measured_s, params[j], settings_j, measured_e, m_j, action, q_j, obs[j])
+        observe_robot(seen_s, params[j], settings_j, seen_e, m_j, action, q_j, obs[j])
         elapsed[j] += 1
     return 0
