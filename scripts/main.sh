@@ -1,11 +1,17 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: set up, train PPO with the committed hyperparameters,
-# then evaluate it beside open-loop, PID and LQR on the fixed evaluation set, with plots.
-# Outputs: runs/ppo (model, VecNormalize stats, TensorBoard logs), outputs/eval (table, plots).
+# The main job on a fresh machine: set up, train the shipped PPO (DiffDriveLine-v1's, on the
+# randomised low-cost robot) with the committed hyperparameters, then evaluate it beside
+# open loop, PID and LQR: the line evaluation set, the robustness conditions (noise,
+# latency, heavier robot, wider motor mismatch, 60 s) and the path task, with plots.
+# Outputs: runs/ppo (model, VecNormalize stats, TensorBoard logs), outputs/eval (line),
+# outputs/robustness (table, plots, GIF), outputs/eval_path (path task), outputs/post.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 . .venv/bin/activate
-python scripts/train_ppo.py --out runs/ppo "$@"
+export OMP_NUM_THREADS=1 MPLBACKEND=Agg SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy
+python scripts/train_ppo.py --env-id DiffDriveLineRandomized-v1 --out runs/ppo "$@"
 python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
+python scripts/robustness.py --ppo-model runs/ppo/model.zip --gif --out outputs/robustness
+python scripts/evaluate.py --task path --out outputs/eval_path
 python scripts/reproduce_post.py --out outputs/post
