@@ -120,6 +120,32 @@ class Measurement:
     values: dict[str, float]
 
 
+CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = (
+    ("curvature", 0.0), ("curvature_ahead_1", 1.0), ("curvature_ahead_2", 2.0),
+    ("curvature_ahead_4", 4.0))
+"""The path task's curvature observations and how far (m of path ahead of the robot's
+foot point) each is read (``diffdrive_gym.envs.path_task.PREVIEW_DISTANCES``)."""
+
+
+def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:
+    """(distances m, curvatures 1/m) of the path ahead, from the decoded observation, or
+    None if the task observes no curvature (the line task)."""
+    if "curvature" not in m.values:
+        return None
+    present = [(d, m.values[name]) for name, d in CURVATURE_PREVIEW if name in m.values]
+    distances, curvatures = zip(*present, strict=True)
+    return np.array(distances), np.array(curvatures)
+
+
+def curvature_ahead(m: Measurement, distance: float) -> float | None:
+    """1/m, the path's curvature ``distance`` m ahead of the foot point, interpolated
+    linearly in the preview (held beyond its last point); None on the line task."""
+    preview = curvature_preview(m)
+    if preview is None:
+        return None
+    return float(np.interp(distance, *preview))
+
+
 def check_observation(obs: Any, n_observations: int) -> np.ndarray:
     """``obs`` as float64 (n_observations,), or ValueError for another shape or non-finite."""
     try:
@@ -234,6 +260,18 @@ class Agent(abc.ABC):
     @abc.abstractmethod
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The action for the single env's observation ``obs``: float32 (2,) in [-1, 1]."""
+
+    def turn_wheel_rates(self, speed: float, curvature: float) -> np.ndarray:
+        """rad/s (2,), the wheel-rate offsets (phi1', phi2') - speed / r that drive an arc
+        of ``curvature`` (1/m, left > 0) at ``speed`` (m/s).
+
+        Yaw rate = speed * curvature = r (phi1' - phi2') / (2 w) (wheel 1 at -w R.y, on
+        the right, faster for a left turn), so phi1' - phi2' = 2 w speed curvature / r,
+        split evenly: +-w speed curvature / r.
+        """
+        p = self.settings.params
+        half = p.w * speed * curvature / p.r
+        return np.array([half, -half])
 
     def feedforward_volts(self, wheel_rates: np.ndarray) -> np.ndarray:
         """V (2,), the steady-state voltages V_i = K_i phi_i' of the nominal motors.

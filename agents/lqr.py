@@ -1,4 +1,5 @@
-"""Discrete LQR with integral action, designed on the symbolically linearised model."""
+"""Discrete LQR with integral action, designed on the symbolically linearised model; on the
+path task with curvature feed-forward."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from agents.base import (
     Agent,
     EnvSettings,
     Integrator,
+    curvature_ahead,
     decode,
 )
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
@@ -188,6 +190,18 @@ class LQRAgent(Agent):
     ``integral_band`` m (0.1; a 0.5 m start would otherwise wind it up and overshoot
     the line by about 12 cm instead of 2 to 3 cm) and the integral is clipped to +-2 m s
     like the env's; the speed integral is clipped to +-``SPEED_INTEGRAL_LIMIT``.
+
+    Path task (the observation has the path's curvature k, 1/m): the design model stays
+    the linearisation about straight driving; the path's errors (e, psi against the
+    tangent) take the place of (y, theta), and the operating point is moved to the turn
+    the path asks for: wheel rates phi_i' = v_ref / r +- w v_ref k / r (yaw rate v_ref k,
+    :meth:`Agent.turn_wheel_rates`), voltages V_i = V0_i + K_i (phi_i' - v_ref / r).
+    The feedback acts on the deviations from that turning state, so on a constant-radius
+    arc it sees what it sees on the line (the centripetal coupling and the currents a
+    steady turn needs are neglected: zero here, the model has no friction, up to the
+    body's offset d). k is read ``curvature_lead`` m ahead of the foot point (default
+    0.2 m, one control step and the wheels' lag at 2 m/s). On the line task (no
+    curvature observed) none of this runs: the same arithmetic, bit for bit.
     """
 
     name = "lqr"
@@ -196,8 +210,10 @@ class LQRAgent(Agent):
     """m, bound of the speed integrator (the start from rest winds it up)."""
 
     def __init__(self, env: Any = None, *, weights: LQRWeights | dict | None = None,
-                 integral_band: float = 0.1, **settings: Any) -> None:
+                 integral_band: float = 0.1, curvature_lead: float = 0.2,
+                 **settings: Any) -> None:
         super().__init__(env, **settings)
+        self.curvature_lead = positive_number("curvature_lead", curvature_lead)
         self.weights = weights = coerce_dataclass(LQRWeights, weights, "weights")
         self.design = design(self.settings, weights)
         dt = self.settings.control_dt
@@ -214,10 +230,17 @@ class LQRAgent(Agent):
         m = decode(obs, self.settings)
         s, d = self.settings, self.design
         z = self._z
+        curvature = curvature_ahead(m, self.curvature_lead)
         z[0] = m.cross_track_error
         z[1] = m.heading_error
-        z[2:4] = m.wheel_rates - d.state[_RATES]
+        if curvature is None:  # line task
+            z[2:4] = m.wheel_rates - d.state[_RATES]
+        else:  # path task: deviations from the turn the path asks for
+            turn = self.turn_wheel_rates(s.v_ref, curvature)
+            z[2:4] = m.wheel_rates - (d.state[_RATES] + turn)
         z[4:6] = m.currents - d.state[_CURRENTS]
         z[6] = self.cross_track_integral.update(m.cross_track_error)
         z[7] = self.speed_integral.update(m.speed - s.v_ref)
-        return self.to_action(d.volts - d.gain @ z)
+        if curvature is None:
+            return self.to_action(d.volts - d.gain @ z)
+        return self.to_action(d.volts + self.feedforward_volts(turn) - d.gain @ z)

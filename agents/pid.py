@@ -1,4 +1,5 @@
-"""PID line follower: a lateral/heading loop with integral action and a speed PI loop."""
+"""PID line/path follower: a lateral/heading loop with integral action, a speed PI loop and,
+on the path task, curvature feed-forward."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, Integrator, decode
+from agents.base import Agent, Integrator, curvature_ahead, decode
 from diffdrive_gym.envs.task import INTEGRAL_LIMIT
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
@@ -27,6 +28,7 @@ class PIDGains:
     | ``speed_p`` | 0.5 | - | forward-speed command per m/s of speed error |
     | ``speed_i`` | 5.0 | 1/s | per m of integrated speed error (own integrator) |
     | ``max_speed_correction`` | 0.25 | of v_ref | anti-windup bound of the speed I-term |
+    | ``curvature_lead`` | 0.2 | m | path task: feed-forward reads the curvature this far ahead |
 
     The lateral loop is a PID on e with the derivative measured, not differenced:
     e' = v sin(psi). On the linearised kinematics (e'' = v_ref * yaw rate) it places a
@@ -55,6 +57,7 @@ class PIDGains:
     speed_p: float = 0.5
     speed_i: float = 5.0
     max_speed_correction: float = 0.25
+    curvature_lead: float = 0.2
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -74,6 +77,13 @@ class PIDAgent(Agent):
         speed command     u = v_ref - kp (v - v_ref) - ki Z,   Z = int (v - v_ref) dt
         wheel rates       phi1' = (u + w_half w) / r,  phi2' = (u - w_half w) / r
         voltages          V_i = K_i phi_i'  (nominal K_i: the steady state, no current)
+
+    On the path task (whose observation has the path's curvature) the yaw-rate command
+    gains the feed-forward v_ref k, k the curvature ``curvature_lead`` m ahead of the
+    robot's foot point (interpolated in the preview: the wheels lag the command by about
+    a control step, 0.1 m at 2 m/s, so a little lead cancels that lag), and the errors
+    e, psi are the path's. On the line task (no curvature observed) nothing is added:
+    the same arithmetic as before, bit for bit.
 
     where w_half is half the wheel base, E = int e dt the agent's cross-track integral
     (taken only while abs(e) <= ``integral_band``, clipped like the env's, obs 11, to
@@ -107,6 +117,9 @@ class PIDAgent(Agent):
         demand = -(g.lateral_p * m.cross_track_error + g.lateral_i * integral) \
             / (g.lateral_d * v_ref)
         yaw_rate = g.lateral_d * (min(max(demand, -limit), limit) - math.sin(m.heading_error))
+        curvature = curvature_ahead(m, g.curvature_lead)
+        if curvature is not None:  # path task: the turn the path itself asks for
+            yaw_rate += v_ref * curvature
         # Speed loop.
         speed_error = m.speed - v_ref
         speed_integral = self.speed_integral.update(speed_error)

@@ -1,14 +1,26 @@
-"""Evaluate every agent on one fixed, seeded set of DiffDriveLine-v0 episodes.
+"""Evaluate every agent on one fixed, seeded set of episodes of the line or the path task.
 
     python scripts/evaluate.py --out outputs/eval                       # shipped PPO policy
     python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
     python scripts/evaluate.py --agents pid lqr --video --out outputs/eval
+    python scripts/evaluate.py --task path --out outputs/eval_path      # DiffDrivePath-v0
 
-The set (``evaluation_set``): the post's case (K2 = 0.99, starting on the line) and
-episodes with K1, K2 uniform in (0.9, 1.1), beyond the training range (0.95, 1.05), start
-offsets in +-0.5 m and headings in +-0.3 rad, drawn from a fixed seed. Prints a table per
-agent and writes results.json, results.md and plots (paths in the post's case, cross-track
-error over time, a summary bar chart) to --out; --video records the post's case per agent.
+Line task (``--task line``, DiffDriveLine-v0, ``evaluation_set``): the post's case
+(K2 = 0.99, starting on the line) and episodes with K1, K2 uniform in (0.9, 1.1), beyond
+the training range (0.95, 1.05), start offsets in +-0.5 m and headings in +-0.3 rad, drawn
+from a fixed seed. Prints a table per agent and writes results.json, results.md and plots
+(paths in the post's case, cross-track error over time, a summary bar chart) to --out;
+--video records the post's case per agent.
+
+Path task (``--task path``, DiffDrivePath-v0, ``path_evaluation_set``): a circle
+(R = 5 m), a figure-eight and a sine lane, each with K2 = 0.99 and with K1, K2 drawn in
+(0.9, 1.1), and ``--episodes`` random paths (the env's own, from fixed seeds) with K1, K2
+in (0.9, 1.1); start offsets and headings drawn by the env from the episode's seed; 20 s
+episodes. The same table with progress along the path for distance, plus the steady RMS
+error on the circle; plots: every agent's path over the figure-eight (with the reference),
+cross-track error over time (figure-eight and circle). Both tables carry the action
+roughness: the mean over the second half of each episode of |a_t - a_{t-1}| (mean of the
+two actions, per 0.05 s step; actions in [-1, 1]).
 """
 
 from __future__ import annotations
@@ -30,6 +42,7 @@ from diffdrive_gym.cache import write_atomically
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
+PATH_ENV_ID = "DiffDrivePath-v0"
 
 
 @dataclasses.dataclass
@@ -44,6 +57,8 @@ class Episode:
     actions: np.ndarray  # (n, 2)
     rewards: np.ndarray
     terminated: bool
+    progress: np.ndarray | None = None  # m along the reference (info["progress"])
+    reference: np.ndarray | None = None  # (m, 2) the path's samples (path task)
 
     def metrics(self, v_ref: float, line_heading: float = 0.0) -> dict[str, float]:
         half = len(self.t) // 2
@@ -54,9 +69,17 @@ class Episode:
             "mean_speed_error_mps": float(np.mean(np.abs(self.speed - v_ref))),
             "distance_m": float((self.pose[-1, :2] - self.pose[0, :2]) @ direction),
             "effort": float(np.mean(0.5 * np.sum(self.actions**2, axis=1))),
+            "roughness": self.roughness(),
             "return": float(np.sum(self.rewards)),
             "terminated": float(self.terminated),
         }
+
+    def roughness(self) -> float:
+        """Mean |a_t - a_{t-1}| over the second half of the episode (both actions, per
+        control step; the actions are fractions of v_max)."""
+        half = len(self.actions) // 2
+        steps = np.diff(self.actions[max(half - 1, 0):], axis=0)
+        return float(np.mean(np.abs(steps))) if len(steps) else 0.0
 
 
 def evaluation_set(n_random: int = 24, seed: int = EVALUATION_SEED) -> list[tuple[str, dict]]:
@@ -71,11 +94,14 @@ def evaluation_set(n_random: int = 24, seed: int = EVALUATION_SEED) -> list[tupl
     return episodes
 
 
-def run_episode(env: gym.Env, agent: Any, name: str, options: dict) -> Episode:
-    obs, info = env.reset(seed=0, options=options)
+def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 0) -> Episode:
+    """One episode of ``agent`` from ``env.reset(seed=seed, options=options)``."""
+    obs, info = env.reset(seed=seed, options=options)
     agent.reset()
     poses, errors, speeds, actions, rewards = [info["pose"]], [info["cross_track_error"]], \
         [info["speed"]], [], []
+    progress = [info["progress"]]
+    reference = reference_points(env)
     terminated = truncated = False
     while not (terminated or truncated):
         action = agent.act(obs)
@@ -83,11 +109,21 @@ def run_episode(env: gym.Env, agent: Any, name: str, options: dict) -> Episode:
         poses.append(info["pose"])
         errors.append(info["cross_track_error"])
         speeds.append(info["speed"])
+        progress.append(info["progress"])
         actions.append(np.clip(action, -1, 1))
         rewards.append(reward)
     dt = env.unwrapped.task.control_dt
     return Episode(name, dt * np.arange(len(poses)), np.array(poses), np.array(errors),
-                   np.array(speeds), np.array(actions), np.array(rewards), bool(terminated))
+                   np.array(speeds), np.array(actions), np.array(rewards), bool(terminated),
+                   np.array(progress), reference)
+
+
+def reference_points(env: gym.Env) -> np.ndarray | None:
+    """(m, 2) m, the samples of the current episode's path, or None (the line task)."""
+    inner = env.unwrapped
+    drawing = inner.task.drawing(inner.batch.geometry[0])
+    points = drawing.get("path_points")
+    return None if points is None else np.array(points)
 
 
 def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
@@ -123,18 +159,20 @@ COLUMNS = [
     ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
     ("distance (m)", "distance_m", 1.0, "{:.2f}"),
     ("effort", "effort", 1.0, "{:.3f}"),
+    ("roughness", "roughness", 1.0, "{:.4f}"),
     ("return", "return", 1.0, "{:.1f}"),
     ("terminations", "terminations", 1.0, "{:d}"),
 ]
 
 
-def markdown_table(summary: dict[str, dict[str, float]]) -> str:
-    header = "| agent | " + " | ".join(c[0] for c in COLUMNS) + " |"
-    rule = "|---" * (len(COLUMNS) + 1) + "|"
+def markdown_table(summary: dict[str, dict[str, float]],
+                   columns: list[tuple[str, str, float, str]] = COLUMNS) -> str:
+    header = "| agent | " + " | ".join(c[0] for c in columns) + " |"
+    rule = "|---" * (len(columns) + 1) + "|"
     rows = []
     for name, table in summary.items():
         cells = []
-        for _, key, scale, fmt in COLUMNS:
+        for _, key, scale, fmt in columns:
             value = table[key] * scale if scale != 1.0 else table[key]
             cells.append(fmt.format(int(value) if fmt == "{:d}" else value))
         rows.append(f"| {name} | " + " | ".join(cells) + " |")
@@ -205,6 +243,165 @@ def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]
     return paths
 
 
+# --------------------------------------------------------------------------- path task
+
+PATH_POST_K = (1.0, 0.99)
+
+
+def path_shapes() -> dict[str, np.ndarray]:
+    """The named shapes of the path set: waypoints (m) by name.
+
+    The figure-eight starts at its right lobe's tip, not at its crossing: at the crossing
+    the env's first (global) nearest-point search may match the other branch when the
+    start offset points towards it (heading error near pi/2 at reset, terminated on the
+    first step whatever the agent does).
+    """
+    from diffdrive_gym import paths
+
+    eight = paths.figure_eight_waypoints()[:-1]
+    tip = int(np.argmax(eight[:, 0]))  # the right lobe's tip: see the note below
+    eight = np.vstack([np.roll(eight, -tip, axis=0), eight[tip:tip + 1]])
+    return {"circle R=5": paths.circle_waypoints(5.0),
+            "figure-eight": eight,
+            "sine lane": paths.sine_lane_waypoints()}
+
+
+def path_evaluation_set(n_random: int = 12, seed: int = EVALUATION_SEED
+                        ) -> list[tuple[str, dict, int]]:
+    """(name, reset options, reset seed) of every path evaluation episode.
+
+    Each named shape (:func:`path_shapes`) with K2 = 0.99 and with K1, K2 uniform in
+    (0.9, 1.1), then ``n_random`` of the env's random paths with K1, K2 in (0.9, 1.1).
+    The env draws the start offset (+-0.5 m) and heading (+-0.3 rad) and the random paths
+    from the reset seed, so the set is the same on every run.
+    """
+    rng = np.random.default_rng(seed)
+    episodes = []
+    for k, (shape, waypoints) in enumerate(path_shapes().items()):
+        episodes.append((f"{shape} K2=0.99", {"path": waypoints,
+                                              "motor_constants": PATH_POST_K}, seed + k))
+        k1, k2 = rng.uniform(0.9, 1.1, size=2)
+        episodes.append((f"{shape} random K", {"path": waypoints,
+                                               "motor_constants": (k1, k2)}, seed + 10 + k))
+    for k in range(n_random):
+        k1, k2 = rng.uniform(0.9, 1.1, size=2)
+        episodes.append((f"random path {k}", {"motor_constants": (k1, k2)}, seed + 100 + k))
+    return episodes
+
+
+def summarise_path(runs: list[Episode], v_ref: float, duration: float) -> dict[str, Any]:
+    """One agent's path table row (means over episodes unless named otherwise)."""
+    per_episode = [{**run.metrics(v_ref), "progress_m": float(run.progress[-1])}
+                   for run in runs]
+    keys = ("mean_abs_cte_m", "ss_rms_cte_m", "mean_speed_error_mps", "progress_m",
+            "effort", "roughness", "return")
+    table: dict[str, Any] = {key: float(np.mean([m[key] for m in per_episode]))
+                             for key in keys}
+    table["max_abs_cte_m"] = float(max(np.max(np.abs(r.cross_track_error)) for r in runs))
+    table["max_ss_rms_cte_m"] = float(max(m["ss_rms_cte_m"] for m in per_episode))
+    circles = [m["ss_rms_cte_m"] for run, m in zip(runs, per_episode, strict=True)
+               if run.name.startswith("circle")]
+    table["circle_ss_rms_cte_m"] = float(max(circles)) if circles else float("nan")
+    table["min_progress_fraction"] = float(min(m["progress_m"] for m in per_episode)
+                                           / (v_ref * duration))
+    table["terminations"] = int(sum(m["terminated"] for m in per_episode))
+    table["episodes"] = len(runs)
+    table["per_episode"] = {run.name: m for run, m in zip(runs, per_episode, strict=True)}
+    return table
+
+
+def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
+                  ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]]]:
+    """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes)."""
+    env = gym.make(PATH_ENV_ID)
+    task = env.unwrapped.task
+    duration = env.spec.max_episode_steps * task.control_dt
+    episodes, summary = {}, {}
+    for name in agent_names:
+        agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
+        start = time.perf_counter()
+        runs = [run_episode(env, agent, label, options, seed)
+                for label, options, seed in path_evaluation_set(n_random)]
+        table = summarise_path(runs, task.v_ref, duration)
+        table["eval_wall_s"] = time.perf_counter() - start
+        episodes[name], summary[name] = runs, table
+    env.close()
+    return episodes, summary
+
+
+PATH_COLUMNS = [
+    ("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
+    ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max \\|e\\| (cm)", "max_abs_cte_m", 100.0, "{:.3g}"),
+    ("circle ss RMS e (cm)", "circle_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
+    ("progress (m)", "progress_m", 1.0, "{:.2f}"),
+    ("min progress (of v_ref T)", "min_progress_fraction", 1.0, "{:.3f}"),
+    ("effort", "effort", 1.0, "{:.3f}"),
+    ("roughness", "roughness", 1.0, "{:.4f}"),
+    ("return", "return", 1.0, "{:.1f}"),
+    ("terminations", "terminations", 1.0, "{:d}"),
+]
+
+
+def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
+    """Figure-eight paths of every agent (with the reference) and cross-track errors."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first = episodes[next(iter(episodes))]
+    eight = next(k for k, run in enumerate(first) if run.name.startswith("figure-eight"))
+    circle = next(k for k, run in enumerate(first) if run.name.startswith("circle"))
+    written = []
+    fig, ax = plt.subplots(figsize=(9, 5))
+    reference = first[eight].reference
+    ax.plot(reference[:, 0], reference[:, 1], color="k", lw=2.5, alpha=0.3, label="path")
+    for name, runs in episodes.items():
+        ax.plot(runs[eight].pose[:, 0], runs[eight].pose[:, 1], lw=1.0, label=name)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{first[eight].name}: 20 s, start offset and heading drawn by the env")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    written.append(out / "paths_figure_eight.png")
+    fig.tight_layout()
+    fig.savefig(written[-1], dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, k in zip(axes, (eight, circle), strict=True):
+        for name, runs in episodes.items():
+            ax.plot(runs[k].t, 100 * runs[k].cross_track_error, label=name)
+        ax.set_title(first[k].name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("cross-track error (cm), symlog")
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    written.append(out / "path_cross_track_error.png")
+    fig.tight_layout()
+    fig.savefig(written[-1], dpi=110)
+    plt.close(fig)
+    return written
+
+
+def main_path(args: argparse.Namespace, agent_kwargs: dict[str, dict]) -> int:
+    """``--task path``: evaluate, print and write the table, the JSON and the plots."""
+    episodes, summary = evaluate_path(args.agents, agent_kwargs, args.episodes)
+    table = markdown_table(summary, PATH_COLUMNS)
+    print(table)
+    write_atomically(args.out / "results_path.md", table + "\n")
+    write_atomically(args.out / "results_path.json", json.dumps(summary, indent=2))
+    if args.plots:
+        for path in plot_path(episodes, args.out):
+            print(f"wrote {path}")
+    return 0
+
+
 def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Path) -> None:
     from gymnasium.wrappers import RecordVideo
 
@@ -219,16 +416,26 @@ def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Pa
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", choices=("line", "path"), default="line",
+                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0")
     parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES), choices=AGENT_NAMES)
     parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
     parser.add_argument("--ppo-stats", default=None, help="default: vecnormalize.pkl beside it")
-    parser.add_argument("--episodes", type=int, default=24, help="random episodes (+ post case)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="random episodes (line: 24, + the post case; path: 12, + the "
+                             "named shapes)")
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
     parser.add_argument("--no-plots", dest="plots", action="store_false")
     parser.add_argument("--video", action="store_true")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
+    if args.episodes is None:
+        args.episodes = 24 if args.task == "line" else 12
+    if args.episodes < 1 and args.task == "line":
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.episodes < 0:
+        parser.error(f"--episodes must be >= 0, got {args.episodes}")
+    if args.video and args.task == "path":
+        parser.error("--video records the line task's post case; not with --task path")
     return args
 
 
@@ -236,6 +443,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats}}
+    if args.task == "path":
+        return main_path(args, agent_kwargs)
     episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
     table = markdown_table(summary)
     print(table)
