@@ -3,7 +3,7 @@
 >>> import gymnasium as gym, diffdrive_gym
 >>> from agents import make_agent
 >>> env = gym.make("DiffDriveLine-v0")
->>> agent = make_agent("pid", env=env)   # also "open_loop", "lqr", "ppo"
+>>> agent = make_agent("pid", env=env)   # also "open_loop", "lqr", "pure_pursuit", "ppo"
 >>> obs, info = env.reset(seed=0)
 >>> agent.reset()                        # after env.reset()
 >>> action = agent.act(obs)
@@ -13,8 +13,10 @@ adapter or any wrapper), reading the task, the nominal robot and the hub-force l
 it; without an env it assumes the default ``DiffDriveLine-v0`` (whose ``v_ref``,
 ``v_max``, ``control_dt``, ``params`` and ``hub_force`` may then be given). Each takes
 the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also takes
-``gains``, "lqr" ``weights`` and ``integral_band``, "ppo" ``model_path`` and
-``stats_path``. Importing this package never imports torch: "ppo" is imported on demand.
+``gains``, "lqr" ``weights``, ``integral_band`` and ``curvature_lead``, "pure_pursuit"
+``gains``, "ppo" ``model_path`` and ``stats_path``. Every agent works on the line task
+(``DiffDriveLine-v0``) and the path task (``DiffDrivePath-v0``); "ppo" picks the shipped
+policy of the env's task. Importing this package never imports torch: "ppo" is imported on demand.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ AGENTS: dict[str, tuple[str, str]] = {
     "open_loop": ("agents.open_loop", "OpenLoopAgent"),
     "pid": ("agents.pid", "PIDAgent"),
     "lqr": ("agents.lqr", "LQRAgent"),
+    "pure_pursuit": ("agents.pure_pursuit", "PurePursuitAgent"),
     "ppo": ("agents.ppo", "PPOAgent"),
 }
 """Agent name -> (module, class), imported lazily."""

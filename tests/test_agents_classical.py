@@ -149,7 +149,7 @@ def test_ppo_is_imported_lazily(monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "agents.ppo", fake)
     agent = make_agent("ppo", v_ref=2.0)
     assert isinstance(agent, PPOAgent) and agent.kwargs == {"v_ref": 2.0}
-    assert set(AGENT_NAMES) == {"open_loop", "pid", "lqr", "ppo"}
+    assert set(AGENT_NAMES) == {"open_loop", "pid", "lqr", "pure_pursuit", "ppo"}
 
 
 def test_importing_the_agents_does_not_import_torch() -> None:
