@@ -17,12 +17,29 @@ MODEL_FILE = "ppo_diffdrive.zip"
 STATS_FILE = "ppo_diffdrive_vecnormalize.pkl"
 STATS_NAME = "vecnormalize.pkl"
 """The statistics' file name that ``scripts/train_ppo.py`` writes beside ``model.zip``."""
+SHIPPED_POLICIES: dict[str, tuple[str, str]] = {
+    "LineTask": (MODEL_FILE, STATS_FILE),
+    "PathTask": ("ppo_path.zip", "ppo_path_vecnormalize.pkl"),
+}
+"""Task class name -> (model, statistics) shipped in ``agents/policies`` (each model with
+its training metadata, the ``.json`` of the same name)."""
 
 
-def shipped_policy_files() -> tuple[Path, Path]:
-    """Paths of the packaged model and its observation-normalisation statistics."""
+def shipped_policy_files(task: Any = None) -> tuple[Path, Path]:
+    """Paths of the packaged model and its observation-normalisation statistics for a
+    task (a task instance, class or class name; default: the line task's)."""
+    if task is None:
+        name = "LineTask"
+    elif isinstance(task, str):
+        name = task
+    else:
+        name = (task if isinstance(task, type) else type(task)).__name__
+    if name not in SHIPPED_POLICIES:
+        raise ValueError(f"no PPO policy is shipped for the task {name!r}; shipped: "
+                         f"{sorted(SHIPPED_POLICIES)} (give model_path=)")
+    model, stats = SHIPPED_POLICIES[name]
     root = Path(__file__).resolve().parent / POLICY_DIR  # package data, installed with agents
-    return root / MODEL_FILE, root / STATS_FILE
+    return root / model, root / stats
 
 
 def metadata_path(model_path: str | os.PathLike) -> Path:
@@ -47,7 +64,9 @@ class PPOAgent(Agent):
     Args:
         env: the env it will run in (see :class:`agents.base.Agent`); default: the
             default line env.
-        model_path: an SB3 ``model.zip``; default: the policy shipped with the package.
+        model_path: an SB3 ``model.zip``; default: the policy shipped with the package
+            for the env's task (``SHIPPED_POLICIES``: the line policy for
+            ``DiffDriveLine-v0``, the path policy for ``DiffDrivePath-v0``).
         stats_path: the VecNormalize statistics saved beside it (``vecnormalize.pkl``);
             default: the shipped one or the file beside ``model_path``.
         **settings: settings of the default line env when ``env`` is not given.
@@ -65,7 +84,7 @@ class PPOAgent(Agent):
         from stable_baselines3 import PPO
 
         if model_path is None:
-            model_path, default_stats = shipped_policy_files()
+            model_path, default_stats = shipped_policy_files(self.settings.task)
         else:
             default_stats = Path(model_path).with_name(STATS_NAME)
         model_path = Path(model_path)
