@@ -22,7 +22,7 @@ DiffDriveLine-v0:
 # DiffDrivePath-v0: the line entry's settings on the curved-path task.
 DiffDrivePath-v0:
   n_envs: 32
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
@@ -30,7 +30,7 @@ DiffDrivePath-v0:
   n_epochs: 5
   gamma: 0.98
   gae_lambda: 0.95
-  learning_rate: !!float 1e-3
+  learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5

@@ -9,7 +9,9 @@ policy), model.json (what it was trained on: the agent refuses another env), bes
 (EvalCallback's best model and its statistics), checkpoints/, tb/
 (TensorBoard), evaluations.npz, train_summary.json (steps, wall time, steps/s). Every
 file is written to a temporary name and renamed, so an interrupted run never leaves a
-half-written model. Hyperparameters come from hyperparams/ppo.yml (RL Zoo format).
+half-written model. Hyperparameters come from hyperparams/ppo.yml (RL Zoo format;
+``env_kwargs`` are passed to the training and evaluation envs, e.g. reward weights, and
+``learning_rate`` / ``clip_range`` may be ``lin_<initial>``, a linear decay to 0).
 """
 
 from __future__ import annotations
@@ -44,10 +46,29 @@ def load_hyperparams(path: Path, env_id: str = diffdrive_gym.ENV_ID) -> dict[str
     if env_id not in config:
         raise ValueError(f"{path} has no entry {env_id!r}; it has {sorted(config)}")
     hyperparams = dict(config[env_id])
-    for key in ("policy_kwargs", "normalize"):
+    for key in ("policy_kwargs", "normalize", "env_kwargs"):
         if isinstance(hyperparams.get(key), str):
             hyperparams[key] = eval(hyperparams[key], {"dict": dict, "nn": torch.nn})  # noqa: S307
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(hyperparams.get(key), str):
+            hyperparams[key] = linear_schedule(hyperparams[key], key)
     return hyperparams
+
+
+def linear_schedule(value: str, name: str = "learning_rate") -> Any:
+    """RL Zoo's ``lin_<initial>``: the value falls linearly from initial to 0 over the run
+    (SB3 calls it with the remaining progress, 1 -> 0)."""
+    try:
+        if not value.startswith("lin_"):
+            raise ValueError
+        initial = float(value[len("lin_"):])
+    except ValueError:
+        raise ValueError(f"{name} must be a number or 'lin_<number>', got {value!r}") from None
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
 
 
 class FixedSetEvalCallback(EvalCallback):
@@ -60,8 +81,10 @@ class FixedSetEvalCallback(EvalCallback):
 
 
 def make_env(env_id: str, n_envs: int, normalize: dict | bool, training: bool,
-             seed: int) -> VecNormalize:
-    venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id))
+             seed: int, env_kwargs: dict | None = None) -> VecNormalize:
+    """The batched SB3 env (``env_kwargs``: the env's constructor arguments, such as
+    reward weights), monitored and wrapped in VecNormalize."""
+    venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id, **(env_kwargs or {})))
     venv.seed(seed)
     options = normalize if isinstance(normalize, dict) else {}
     if not normalize:
@@ -79,13 +102,15 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     hyperparams.pop("n_timesteps", None)
     normalize = hyperparams.pop("normalize", False)
     policy = hyperparams.pop("policy")
+    env_kwargs = hyperparams.pop("env_kwargs", None) or {}
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed)
+    env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed,
+                   env_kwargs=env_kwargs)
     eval_env = make_env(args.env_id, args.eval_episodes, normalize, training=False,
-                        seed=EVAL_SEED)
+                        seed=EVAL_SEED, env_kwargs=env_kwargs)
     model = PPO(policy, env, seed=args.seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **hyperparams)
     eval_every = max(1, args.eval_every // n_envs)
@@ -111,6 +136,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "wall_time_s": wall, "steps_per_s": model.num_timesteps / wall,
         "best_mean_eval_reward": float(callbacks[0].best_mean_reward),
         "config": str(args.config), "torch_threads": args.threads,
+        "env_kwargs": env_kwargs,
     }
     write_atomically(out / "train_summary.json", json.dumps(summary, indent=2) + "\n")
     return summary

@@ -68,14 +68,32 @@ def test_training_writes_a_loadable_model_and_statistics(tiny_run: Path) -> None
 def test_evaluate_runs_on_the_trained_model(tiny_run: Path, tmp_path: Path) -> None:
     stdout = run_script("scripts/evaluate.py", "--ppo-model", str(tiny_run / "model.zip"),
                         "--episodes", "1", "--out", str(tmp_path))
-    for name in ("open_loop", "pid", "lqr", "ppo"):
+    for name in ("open_loop", "pid", "lqr", "pure_pursuit", "ppo"):
         assert f"| {name} |" in stdout
     results = json.loads((tmp_path / "results.json").read_text())
-    assert set(results) == {"open_loop", "pid", "lqr", "ppo"}
+    assert set(results) == {"open_loop", "pid", "lqr", "pure_pursuit", "ppo"}
+    assert all(0.0 <= r["roughness"] < 0.1 for r in results.values())
     assert all(r["episodes"] == 2 for r in results.values())  # the post's case + 1
     assert results["open_loop"]["terminations"] >= 1  # it drifts off, as in the post
     for name in ("paths_post_case.png", "cross_track_error.png", "summary.png", "results.md"):
         assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_evaluate_path_task_writes_its_table_and_plots(tmp_path: Path) -> None:
+    """--task path with one random path: the named shapes (6 episodes) + 1."""
+    stdout = run_script("scripts/evaluate.py", "--task", "path", "--agents", "pid",
+                        "pure_pursuit", "--episodes", "1", "--out", str(tmp_path))
+    assert "| pid |" in stdout and "| pure_pursuit |" in stdout
+    results = json.loads((tmp_path / "results_path.json").read_text())
+    assert set(results) == {"pid", "pure_pursuit"}
+    for row in results.values():
+        assert row["episodes"] == 7 and row["terminations"] == 0
+        assert row["circle_ss_rms_cte_m"] <= 0.02
+        assert row["min_progress_fraction"] >= 0.9
+        assert 0.0 <= row["roughness"] < 0.1
+    for name in ("paths_figure_eight.png", "path_cross_track_error.png", "results_path.md"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_evaluate_records_a_video_per_agent(tmp_path: Path) -> None:
@@ -101,6 +119,21 @@ def test_hyperparameters_are_the_rl_zoo_format() -> None:
     assert isinstance(hyperparams["policy_kwargs"], dict)
     with pytest.raises(ValueError, match="no entry"):
         load_hyperparams(REPO / "hyperparams" / "ppo.yml", env_id="Nope-v0")
+    path = load_hyperparams(REPO / "hyperparams" / "ppo.yml", env_id="DiffDrivePath-v0")
+    assert path["policy"] == "MlpPolicy" and isinstance(path["policy_kwargs"], dict)
+    if callable(path["learning_rate"]):  # RL Zoo's lin_<initial>
+        assert path["learning_rate"](0.5) == pytest.approx(0.5 * path["learning_rate"](1.0))
+
+
+def test_linear_schedule_is_rl_zoos_and_rejects_other_strings() -> None:
+    sys.path.insert(0, str(REPO / "scripts"))
+    from train_ppo import linear_schedule
+
+    schedule = linear_schedule("lin_1e-3")
+    assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.0) == 0.0
+    for bad in ("1e-3", "lin_x", "exp_1e-3"):
+        with pytest.raises(ValueError, match="lin_<number>"):
+            linear_schedule(bad)
 
 
 def test_ppo_agent_matches_sb3_predict_with_vecnormalize() -> None:
@@ -174,6 +207,7 @@ def test_ppo_agent_refuses_an_env_it_was_not_trained_on() -> None:
     with pytest.raises(ValueError, match="v_ref"):
         make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID, v_ref=1.5))
     with pytest.raises(ValueError, match="another task"):
-        make_agent("ppo", env=gym.make("DiffDrivePath-v0"))
+        make_agent("ppo", env=gym.make("DiffDrivePath-v0"),
+                   model_path=shipped_policy_files()[0])
     with pytest.raises(ValueError, match="come from the env"):
         make_agent("ppo", env=gym.make(diffdrive_gym.ENV_ID), v_ref=2.0)
