@@ -68,7 +68,8 @@ class PPOAgent(Agent):
             for the env's task (``SHIPPED_POLICIES``: the line policy for
             ``DiffDriveLine-v0``, the path policy for ``DiffDrivePath-v0``).
         stats_path: the VecNormalize statistics saved beside it (``vecnormalize.pkl``);
-            default: the shipped one or the file beside ``model_path``.
+            default: the shipped one, or beside ``model_path``: ``<stem>_vecnormalize.pkl``
+            if there is one (the shipped files' naming), else ``vecnormalize.pkl``.
         **settings: settings of the default line env when ``env`` is not given.
 
     The task, observation layout, v_ref, v_max and control_dt the policy was trained on
@@ -85,8 +86,11 @@ class PPOAgent(Agent):
 
         if model_path is None:
             model_path, default_stats = shipped_policy_files(self.settings.task)
-        else:
-            default_stats = Path(model_path).with_name(STATS_NAME)
+        else:  # the shipped naming (<model>_vecnormalize.pkl), else train_ppo.py's
+            default_stats = Path(model_path).with_name(Path(model_path).stem
+                                                       + "_vecnormalize.pkl")
+            if not default_stats.is_file():
+                default_stats = Path(model_path).with_name(STATS_NAME)
         model_path = Path(model_path)
         stats_path = Path(stats_path or default_stats)
         for name, path in (("model_path", model_path), ("stats_path", stats_path)):

@@ -19,7 +19,12 @@ DiffDriveLine-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
-# DiffDrivePath-v0: the line entry's settings on the curved-path task.
+# DiffDrivePath-v0: the line entry's network and batch, 2M steps with a linearly decaying
+# learning rate (a constant 1e-3 collapsed after ~1.5M steps), rewards weighted towards
+# the cross-track error with an action-rate penalty (env_kwargs: the env's constructor
+# arguments). Alternatives measured (scripts/evaluate.py --task path, PPO's mean |e|):
+# default weights 2M steps 0.67 cm, 3M 0.63 cm; this entry 0.62 cm; it with gamma 0.99
+# 0.70 cm; default weights with effort_weight 0.05 0.63 cm but 20x rougher actions.
 DiffDrivePath-v0:
   n_envs: 32
   n_timesteps: !!float 2e6
@@ -35,4 +40,8 @@ DiffDrivePath-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+  env_kwargs:
+    track_weight: 0.9
+    heading_weight: 0.1
+    action_rate_weight: 0.1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
