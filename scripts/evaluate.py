@@ -159,7 +159,7 @@ COLUMNS = [
     ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
     ("distance (m)", "distance_m", 1.0, "{:.2f}"),
     ("effort", "effort", 1.0, "{:.3f}"),
-    ("roughness", "roughness", 1.0, "{:.4f}"),
+    ("roughness", "roughness", 1.0, "{:.3g}"),
     ("return", "return", 1.0, "{:.1f}"),
     ("terminations", "terminations", 1.0, "{:d}"),
 ]
@@ -339,7 +339,7 @@ PATH_COLUMNS = [
     ("progress (m)", "progress_m", 1.0, "{:.2f}"),
     ("min progress (of v_ref T)", "min_progress_fraction", 1.0, "{:.3f}"),
     ("effort", "effort", 1.0, "{:.3f}"),
-    ("roughness", "roughness", 1.0, "{:.4f}"),
+    ("roughness", "roughness", 1.0, "{:.3g}"),
     ("return", "return", 1.0, "{:.1f}"),
     ("terminations", "terminations", 1.0, "{:d}"),
 ]
