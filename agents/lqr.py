@@ -197,11 +197,14 @@ class LQRAgent(Agent):
     the path asks for: wheel rates phi_i' = v_ref / r +- w v_ref k / r (yaw rate v_ref k,
     :meth:`Agent.turn_wheel_rates`), voltages V_i = V0_i + K_i (phi_i' - v_ref / r).
     The feedback acts on the deviations from that turning state, so on a constant-radius
-    arc it sees what it sees on the line (the centripetal coupling and the currents a
-    steady turn needs are neglected: zero here, the model has no friction, up to the
-    body's offset d). k is read ``curvature_lead`` m ahead of the foot point (default
-    0.2 m, one control step and the wheels' lag at 2 m/s). On the line task (no
-    curvature observed) none of this runs: the same arithmetic, bit for bit.
+    arc it sees what it sees on the line. What the straight-line model misses is left
+    to the feedback: in a steady turn the motors carry no current for d = 0 (checked
+    with ``simulate``: the wheel rates come out exact), while with the centre of mass
+    d = 0.1 m ahead of the axle a k = 0.2 1/m turn at 2 m/s needs about +-0.5 A and the
+    wheel rates settle 0.02 rad/s off. k is read ``curvature_lead`` m ahead of the foot
+    point (default 0.05 m, half a control step at 2 m/s; 0.2 m and more turn in too
+    early). On the line task (no curvature observed) none of this runs: the same
+    arithmetic, bit for bit.
     """
 
     name = "lqr"
@@ -210,7 +213,7 @@ class LQRAgent(Agent):
     """m, bound of the speed integrator (the start from rest winds it up)."""
 
     def __init__(self, env: Any = None, *, weights: LQRWeights | dict | None = None,
-                 integral_band: float = 0.1, curvature_lead: float = 0.2,
+                 integral_band: float = 0.1, curvature_lead: float = 0.05,
                  **settings: Any) -> None:
         super().__init__(env, **settings)
         self.curvature_lead = positive_number("curvature_lead", curvature_lead)

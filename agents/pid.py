@@ -28,7 +28,7 @@ class PIDGains:
     | ``speed_p`` | 0.5 | - | forward-speed command per m/s of speed error |
     | ``speed_i`` | 5.0 | 1/s | per m of integrated speed error (own integrator) |
     | ``max_speed_correction`` | 0.25 | of v_ref | anti-windup bound of the speed I-term |
-    | ``curvature_lead`` | 0.2 | m | path task: feed-forward reads the curvature this far ahead |
+    | ``curvature_lead`` | 0.05 | m | path task: feed-forward reads the curvature this far ahead |
 
     The lateral loop is a PID on e with the derivative measured, not differenced:
     e' = v sin(psi). On the linearised kinematics (e'' = v_ref * yaw rate) it places a
@@ -57,7 +57,7 @@ class PIDGains:
     speed_p: float = 0.5
     speed_i: float = 5.0
     max_speed_correction: float = 0.25
-    curvature_lead: float = 0.2
+    curvature_lead: float = 0.05
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -78,18 +78,18 @@ class PIDAgent(Agent):
         wheel rates       phi1' = (u + w_half w) / r,  phi2' = (u - w_half w) / r
         voltages          V_i = K_i phi_i'  (nominal K_i: the steady state, no current)
 
-    On the path task (whose observation has the path's curvature) the yaw-rate command
-    gains the feed-forward v_ref k, k the curvature ``curvature_lead`` m ahead of the
-    robot's foot point (interpolated in the preview: the wheels lag the command by about
-    a control step, 0.1 m at 2 m/s, so a little lead cancels that lag), and the errors
-    e, psi are the path's. On the line task (no curvature observed) nothing is added:
-    the same arithmetic as before, bit for bit.
-
     where w_half is half the wheel base, E = int e dt the agent's cross-track integral
     (taken only while abs(e) <= ``integral_band``, clipped like the env's, obs 11, to
     +-2 m s; it cancels the yaw-rate bias of mismatched motors) and Z its speed integral
     (cancels the speed bias; bounded so that ki Z <= ``max_speed_correction`` v_ref).
     Both are reset by :meth:`reset`. The voltages are clipped to +-v_max.
+
+    On the path task (whose observation has the path's curvature) the yaw-rate command
+    gains the feed-forward v_ref k, k the curvature ``curvature_lead`` m ahead of the
+    robot's foot point (interpolated in the preview; 0.05 m, half a control step at
+    2 m/s: on the path evaluation set 0.01 to 0.1 m do about equally well, 0.2 m and
+    more turn in too early), and the errors e, psi are the path's. On the line task (no
+    curvature observed) nothing is added: the same arithmetic as before, bit for bit.
     """
 
     name = "pid"

@@ -250,3 +250,58 @@ def test_curvature_feedforward_holds_the_turn(path_env, name, monkeypatch) -> No
     run = evaluate.run_episode(path_env, make_agent(name, env=path_env), "circle", options)
     without_ff = np.max(np.abs(run.cross_track_error))
     assert with_ff <= FEEDFORWARD_MAX_ERROR < 0.01 <= without_ff, (with_ff, without_ff)
+
+
+# ------------------------------------------------------------------ pure pursuit
+
+
+def test_local_path_of_a_constant_curvature_is_the_circle() -> None:
+    from agents.pure_pursuit import local_path
+
+    k = 0.2
+    s, x, y = local_path(np.array([0.0, 4.0]), np.array([k, k]), 3.0, 0.05)
+    np.testing.assert_allclose(x, np.sin(k * s) / k, atol=1e-4)
+    np.testing.assert_allclose(y, (1.0 - np.cos(k * s)) / k, atol=1e-4)
+
+
+@pytest.mark.parametrize("k", [-0.3, 0.0, 0.1, 0.3])
+def test_pursuit_on_the_path_asks_for_its_curvature(k) -> None:
+    """On an arc, on the path and along its tangent, the pursuit arc is the path's."""
+    from agents.pure_pursuit import local_path, pursuit_curvature
+
+    _, x, y = local_path(np.array([0.0]), np.array([k]), 1.0, 0.01)
+    assert pursuit_curvature(x, y, 0.0, 0.0, 0.4) == pytest.approx(k, abs=1e-4)
+
+
+def test_pursuit_steers_back_towards_the_path() -> None:
+    from agents.pure_pursuit import local_path, pursuit_curvature
+
+    _, x, y = local_path(np.array([0.0]), np.array([0.0]), 2.0, 0.05)
+    assert pursuit_curvature(x, y, 0.3, 0.0, 0.4) < 0.0  # left of the path: turn right
+    assert pursuit_curvature(x, y, -0.3, 0.0, 0.4) > 0.0
+    assert pursuit_curvature(x, y, -1.0, 0.0, 0.4) > 0.0  # beyond the look-ahead distance
+    assert pursuit_curvature(x, y, 0.0, 0.3, 0.4) < 0.0  # turned left: turn right
+
+
+def test_pure_pursuit_holds_the_line_task() -> None:
+    """On the line (no curvature observed: a straight path) it holds the post's case to
+    a steady RMS <= 1 cm, like PID and LQR, and random starts without termination."""
+    env = gym.make("DiffDriveLine-v0")
+    agent = make_agent("pure_pursuit", env=env)
+    run = evaluate.run_episode(env, agent, "post", evaluate.POST_CASE)
+    assert not run.terminated and len(run.t) == 401
+    assert np.sqrt(np.mean(run.cross_track_error[200:] ** 2)) <= 0.01
+    for seed in range(3):
+        assert not evaluate.run_episode(env, agent, "random", {}, seed).terminated
+
+
+def test_agents_read_the_preview_where_the_env_measures_it(path_env) -> None:
+    from agents.base import CURVATURE_PREVIEW, EnvSettings, curvature_ahead, decode
+    from diffdrive_gym.envs.path_task import PREVIEW_DISTANCES
+
+    assert tuple(d for _, d in CURVATURE_PREVIEW) == (0.0, *PREVIEW_DISTANCES)
+    names = path_env.unwrapped.observation_names
+    assert all(name in names for name, _ in CURVATURE_PREVIEW)
+    obs, _ = path_env.reset(seed=0, options={"path": CIRCLE})
+    m = decode(obs, EnvSettings.from_env(path_env))
+    assert curvature_ahead(m, 0.5) == pytest.approx(0.2, abs=1e-3)  # 1 / (5 m)
