@@ -23,8 +23,9 @@ DiffDriveLine-v0:
 # learning rate (a constant 1e-3 collapsed after ~1.5M steps), rewards weighted towards
 # the cross-track error with an action-rate penalty (env_kwargs: the env's constructor
 # arguments). Alternatives measured (scripts/evaluate.py --task path, PPO's mean |e|):
-# default weights 2M steps 0.67 cm, 3M 0.63 cm; this entry 0.62 cm; it with gamma 0.99
-# 0.70 cm; default weights with effort_weight 0.05 0.63 cm but 20x rougher actions.
+# default weights 2M steps 0.67 cm, 3M 0.63 cm; this entry 0.62 cm, with 3M steps
+# 0.58 cm, with gamma 0.99 0.70 cm, with heading_weight 0 no learning by 1M steps;
+# effort_weight 0.05 (else default) 0.63 cm but 20x rougher actions. Pure pursuit: 0.50.
 DiffDrivePath-v0:
   n_envs: 32
   n_timesteps: !!float 2e6
