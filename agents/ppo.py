@@ -25,17 +25,30 @@ SHIPPED_POLICIES: dict[str, str] = {
     "DiffDriveLine-v0": "ppo_diffdrive",
     "DiffDriveLine-v1": "ppo_line_v1",
     "DiffDriveLineRandomized-v1": "ppo_line_v1",
+    "DiffDrivePath-v0": "ppo_path",
+    "LineTask": "ppo_diffdrive",
+    "PathTask": "ppo_path",
 }
-"""Env id -> the stem of the policy shipped for it (``<stem>.zip``, ``<stem>.json``,
-``<stem>_vecnormalize.pkl`` in ``agents/policies``); other envs get the v0 line policy,
-which then refuses them if they differ from what it was trained on."""
+"""Env id, or else task class name -> the stem of the policy shipped for it
+(``<stem>.zip``, ``<stem>.json`` with its training metadata, ``<stem>_vecnormalize.pkl``
+in ``agents/policies``). The path v1 ids use the v0 path policy (same observation)."""
 
 
-def shipped_policy_files(env_id: str | None = None) -> tuple[Path, Path]:
-    """Paths of the packaged model for ``env_id`` (default: DiffDriveLine-v0) and its
-    observation-normalisation statistics."""
+def shipped_policy_files(env_id_or_task: Any = None) -> tuple[Path, Path]:
+    """Paths of the packaged model and its observation statistics for an env id, a task
+    (instance, class or class name), or None (the v0 line policy)."""
+    if env_id_or_task is None:
+        key = "DiffDriveLine-v0"
+    elif isinstance(env_id_or_task, str):
+        key = env_id_or_task
+    else:
+        task = env_id_or_task
+        key = (task if isinstance(task, type) else type(task)).__name__
+    if key not in SHIPPED_POLICIES:
+        raise ValueError(f"no PPO policy is shipped for {key!r}; shipped: "
+                         f"{sorted(SHIPPED_POLICIES)} (give model_path=)")
     root = Path(__file__).resolve().parent / POLICY_DIR  # package data, installed with agents
-    stem = SHIPPED_POLICIES.get(env_id or "", Path(MODEL_FILE).stem)
+    stem = SHIPPED_POLICIES[key]
     return root / f"{stem}.zip", root / f"{stem}_vecnormalize.pkl"
 
 
@@ -70,10 +83,11 @@ class PPOAgent(Agent):
     Args:
         env: the env it will run in (see :class:`agents.base.Agent`); default: the
             default line env.
-        model_path: an SB3 ``model.zip``; default: the policy shipped for the env's id
-            (``SHIPPED_POLICIES``; the v0 line policy without an env).
+        model_path: an SB3 ``model.zip``; default: the policy shipped for the env's id,
+            else for its task (``SHIPPED_POLICIES``; the v0 line policy without an env).
         stats_path: the VecNormalize statistics saved beside it (``vecnormalize.pkl``);
-            default: the shipped one or the file beside ``model_path``.
+            default: the shipped one, or beside ``model_path``: ``<stem>_vecnormalize.pkl``
+            if there is one (the shipped files' naming), else ``vecnormalize.pkl``.
         **settings: settings of the default line env when ``env`` is not given.
 
     The task, observation layout, v_ref, v_max and control_dt the policy was trained on
@@ -89,9 +103,14 @@ class PPOAgent(Agent):
         from stable_baselines3 import PPO
 
         if model_path is None:
-            model_path, default_stats = shipped_policy_files(_env_id(env))
-        else:
-            default_stats = Path(model_path).with_name(STATS_NAME)
+            env_id = _env_id(env)
+            model_path, default_stats = shipped_policy_files(
+                env_id if env_id in SHIPPED_POLICIES else self.settings.task)
+        else:  # the shipped naming (<model>_vecnormalize.pkl), else train_ppo.py's
+            default_stats = Path(model_path).with_name(Path(model_path).stem
+                                                       + "_vecnormalize.pkl")
+            if not default_stats.is_file():
+                default_stats = Path(model_path).with_name(STATS_NAME)
         model_path = Path(model_path)
         stats_path = Path(stats_path or default_stats)
         for name, path in (("model_path", model_path), ("stats_path", stats_path)):
