@@ -305,3 +305,15 @@ def test_agents_read_the_preview_where_the_env_measures_it(path_env) -> None:
     obs, _ = path_env.reset(seed=0, options={"path": CIRCLE})
     m = decode(obs, EnvSettings.from_env(path_env))
     assert curvature_ahead(m, 0.5) == pytest.approx(0.2, abs=1e-3)  # 1 / (5 m)
+
+
+def test_a_start_at_the_figure_eight_crossing_matches_its_own_branch() -> None:
+    """Regression: the first match after a reset starts at the path's first segment, so a
+    start offset towards the other branch at the crossing is not matched to it (seed 2037
+    once gave a heading error of -1.79 rad at reset and an immediate termination)."""
+    env = gym.make("DiffDrivePath-v1")
+    waypoints = paths.figure_eight_waypoints()
+    for seed in range(2030, 2045):
+        _, info = env.reset(seed=seed, options={"path": waypoints})
+        assert abs(info["heading_error"]) <= env.unwrapped.task.start_heading + 1e-9
+        assert abs(info["cross_track_error"]) <= env.unwrapped.task.start_offset + 1e-9

@@ -27,6 +27,7 @@ from diffdrive_gym.envs.slots import (
     ERR_PROGRESS,
     ERR_SPEED,
     MEM_DELAY,
+    MEM_REFERENCE_INDEX,
     N_ERRORS,
     N_MEMORY,
 )
@@ -159,6 +160,9 @@ class RobotBatch:
         self.params[j, _MOTOR_CONSTANTS] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
         self.states[j, _POSE] = options.get("initial_pose", pose)
+        # a pose placed relative to the reference's start is matched from there; a given
+        # one by a search of the whole reference
+        self.memory[j, MEM_REFERENCE_INDEX] = -1.0 if "initial_pose" in options else 0.0
         self.reward[j] = 0.0
         self.reward_terms[j] = 0.0
         self.status[j] = 0

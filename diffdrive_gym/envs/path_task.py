@@ -49,12 +49,14 @@ curve; see :mod:`diffdrive_gym.paths`)."""
 
 @kernel()
 def path_reference_errors(s, p, geometry, memory, errors):
-    """Errors against the packed path ``geometry``; the first call after a reset searches
-    the whole path (any start pose), later ones only near the last match (O(1))."""
-    if memory[MEM_REFERENCE_STARTED] == 0.0:
+    """Errors against the packed path ``geometry``, searched near the last match (O(1)).
+    The first call after a reset starts at the path's first segment when the robot was
+    placed relative to it (MEM_REFERENCE_INDEX 0; a global search could match another
+    branch of a self-crossing path there), or searches the whole path for a pose given
+    by the reset option (MEM_REFERENCE_INDEX -1)."""
+    start = int(memory[MEM_REFERENCE_INDEX])
+    if memory[MEM_REFERENCE_STARTED] == 0.0 and start < 0:
         start = global_nearest_index(geometry, s[S_X], s[S_Y])
-    else:
-        start = int(memory[MEM_REFERENCE_INDEX])
     index = path_errors(geometry, s[S_X], s[S_Y], s[S_THETA], start, errors)
     along = errors[ERR_PROGRESS]
     if memory[MEM_REFERENCE_STARTED] == 0.0:
