@@ -1,18 +1,19 @@
 """Robustness table: every agent under the conditions a real robot meets.
 
-    python scripts/robustness.py --out outputs/robustness        # or evaluate.py --robustness
+    python scripts/robustness.py --out outputs/robustness        # --gif, --ppo-model M
 
 Conditions, on DiffDriveLine-v1 (K1, K2 uniform in (0.9, 1.1) unless stated): nominal;
 the low-cost robot's observation noise (``LOW_COST_ROBOT``); one and two control steps
 (50, 100 ms) of actuation latency; a heavier robot (m_b 65 kg, Izz 6.5 kg m^2) with its
 centre of mass 0.1 m ahead of the axle; K1, K2 in (0.8, 1.2); 60 s episodes. The
-classical agents are designed on the nominal robot, as an engineer would, and PPO is the
-shipped policy of DiffDriveLine-v1. Each condition runs the post's case (K2 = 0.99,
-start on the line) and ``--episodes`` seeded episodes. Columns: mean |e|, steady-state
-(second half) RMS e and its maximum, terminations, distance along the line, effort and
-action roughness (mean |a_t - a_(t-1)| per step over the second half). Writes
-robustness.md, robustness.json, steady_actions.png, latency.png and, with --gif, a GIF
-of PPO beside open loop in the post's case drawn by the env's own renderer.
+classical agents (PID, LQR, pure pursuit) are designed on the nominal robot, as an
+engineer would, and PPO is the shipped policy of DiffDriveLine-v1. Each condition runs
+the post's case (K2 = 0.99, start on the line) and ``--episodes`` seeded episodes.
+Columns: mean |e|, steady-state (second half) RMS e and its maximum, terminations,
+distance along the line, effort and action roughness (mean |a_t - a_(t-1)| per motor and
+step over the second half). Writes robustness.md, robustness.json, steady_actions.png,
+latency.png and, with --gif, a GIF of PPO beside open loop in the post's case drawn by
+the env's own renderer.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from diffdrive_gym.cache import save_atomically, write_atomically
 from diffdrive_gym.envs.task import LOW_COST_ROBOT
 
 ENV_ID = "DiffDriveLine-v1"
-AGENTS = ("open_loop", "pid", "lqr", "ppo")
+AGENTS = ("open_loop", "pid", "lqr", "pure_pursuit", "ppo")
 SEED = 4242
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
 EVALUATION_RANGE = {"motor_constant_range": (0.9, 1.1)}
