@@ -9,7 +9,8 @@ Every agent takes the single env's observation (12 float32) and returns float32 
 in [-1, 1]. Constructor keywords describe the env it runs in (defaults are the env's):
 ``v_ref`` (2.0 m/s), ``v_max`` (24 V), ``control_dt`` (0.05 s), ``params`` (the nominal
 RobotParams, K1 = K2 = 1), ``hub_force`` ("wheel"); "pid" also takes ``gains``, "lqr"
-``weights``. Importing this package never imports torch: "ppo" is imported on demand.
+``weights``, "rllib" (an RLlib checkpoint, needs Ray) ``checkpoint``. Importing this
+package never imports torch or ray: "ppo" and "rllib" are imported on demand.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ AGENTS: dict[str, tuple[str, str]] = {
     "pid": ("agents.pid", "PIDAgent"),
     "lqr": ("agents.lqr", "LQRAgent"),
     "ppo": ("agents.ppo", "PPOAgent"),
+    "rllib": ("agents.rllib", "RLlibAgent"),  # needs ray (the rllib venv) and checkpoint=
 }
 """Agent name -> (module, class), imported lazily."""
 AGENT_NAMES: tuple[str, ...] = tuple(AGENTS)
@@ -39,7 +41,7 @@ def agent_class(name: str) -> type:
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:
-    """A new agent by name: "open_loop", "pid", "lqr" or "ppo" (keywords: see module doc).
+    """A new agent by name: "open_loop", "pid", "lqr", "ppo" or "rllib" (keywords: module doc).
 
     Unknown names or keywords raise ValueError listing what is allowed.
     """

@@ -1,0 +1,58 @@
+"""An RLlib-trained policy (``scripts/train_rllib.py``) as an agent: ``reset()``, ``act(obs)``.
+
+Needs Ray (``pip install -e ".[rllib]"``, its own venv: ``nox -s rllib``); importing
+``agents`` does not import this module, and this module imports ray only when an agent
+is built. The policy is the checkpoint's RLModule (``default_policy``), run on CPU with
+one torch thread; its action is the mean of the Gaussian (deterministic), clipped to
+[-1, 1]. Trained with ``normalize_actions=False`` and no observation filter, the module
+maps the env's observation to the env's action directly.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from agents.base import Agent, check_observation
+
+
+class RLlibAgent(Agent):
+    """A PPO policy from an RLlib Algorithm checkpoint (or an RLModule checkpoint).
+
+    Args:
+        checkpoint: directory written by ``Algorithm.save`` (``train_rllib.py --out DIR``
+            writes ``DIR/checkpoint``) or the RLModule directory inside one.
+        **env_kwargs: the env's settings (``Agent``'s keywords: ``v_ref`` m/s, ``v_max``
+            V, ``control_dt`` s, ``params``, ``hub_force``); the policy reads none of them.
+    """
+
+    name = "rllib"
+
+    def __init__(self, checkpoint: str | os.PathLike, **env_kwargs: Any) -> None:
+        super().__init__(**env_kwargs)
+        import torch
+        from ray.rllib.core.rl_module.rl_module import RLModule
+
+        from diffdrive_gym.rllib import module_checkpoint
+
+        torch.set_num_threads(1)
+        self.checkpoint = module_checkpoint(checkpoint)
+        self.module = RLModule.from_checkpoint(str(self.checkpoint))
+        self.module.eval()
+        self._dist_cls = self.module.get_inference_action_dist_cls()
+        self._torch = torch
+
+    def reset(self) -> None:
+        """The policy is memoryless: nothing to reset."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic action for one observation (12,): float32 (2,) in [-1, 1]."""
+        torch = self._torch
+        batch = torch.as_tensor(check_observation(obs)[None], dtype=torch.float32)
+        with torch.no_grad():
+            out = self.module.forward_inference({"obs": batch})
+            dist = self._dist_cls.from_logits(out["action_dist_inputs"]).to_deterministic()
+            action = dist.sample().numpy()[0]
+        return np.clip(action, -1.0, 1.0).astype(np.float32)

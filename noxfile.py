@@ -1,0 +1,37 @@
+"""nox sessions: the Ray/RLlib tests in their own virtual environment.
+
+    nox -s rllib          # create .nox/rllib, install torch (CPU) + .[rllib,dev-light], test
+    nox -r -s rllib       # reuse the existing venv (skips the installs)
+
+``ray[rllib]`` pins ``gymnasium==1.2.2`` exactly, while the main environment (.venv)
+runs the newest gymnasium; a separate venv keeps that pin from downgrading the main tests.
+``tests_rllib`` is outside ``tests`` so the main suite never collects it.
+"""
+
+from __future__ import annotations
+
+import os
+
+import nox
+
+nox.options.sessions = ["rllib"]
+nox.options.reuse_existing_virtualenvs = False
+
+TORCH = "torch==2.13.0"  # CPU build; an unpinned torch pulls a multi-GB CUDA build
+SMALL_MACHINE_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+                     "RAY_USAGE_STATS_ENABLED": "0", "RAY_DEDUP_LOGS": "0",
+                     "SDL_VIDEODRIVER": "dummy", "MPLBACKEND": "Agg"}
+
+
+@nox.session(venv_backend="venv")
+def rllib(session: nox.Session) -> None:
+    """Install ``.[rllib,dev-light]`` beside a pinned CPU torch and run ``tests_rllib``."""
+    session.install("--quiet", "--upgrade", "pip", "setuptools>=77", "wheel")
+    session.install("--quiet", TORCH)
+    session.install("--quiet", "-e", ".[rllib,dev-light]")
+    session.run("python", "-c", "import ray, gymnasium, torch; "
+                "print('ray', ray.__version__, '| gymnasium', gymnasium.__version__, "
+                "'| torch', torch.__version__)")
+    env = {**SMALL_MACHINE_ENV, **{k: v for k, v in os.environ.items()
+                                   if k in ("RAY_TMPDIR",)}}
+    session.run("python", "-m", "pytest", "-q", "tests_rllib", *session.posargs, env=env)
