@@ -185,23 +185,32 @@ def load_hyperparams(path: str | os.PathLike | None = None,
     return dict(config[key])
 
 
-def log_episode_stats(*, episode: Any, metrics_logger: Any = None, **_: Any) -> None:
-    """``on_episode_end`` callback: the episode's mean |e| (m) and its motor constants.
+def _infos(episode: Any) -> list[dict[str, Any]]:
+    return [info for info in episode.get_infos() if "motor_constants" in info]
 
-    Logged per episode: ``mean_abs_cross_track_error`` (m, mean), ``motor_constant_min``
-    and ``motor_constant_max`` (N m/A, min / max over the reduce window), so a changed
-    ``motor_constant_range`` is visible in the training results.
+
+def log_motor_constants(*, episode: Any, metrics_logger: Any = None, **_: Any) -> None:
+    """``on_episode_start`` callback: the new episode's K1, K2 (N m/A, from the reset info).
+
+    Logged as ``motor_constant_min`` / ``motor_constant_max`` (min / max over the
+    iteration), so a changed ``motor_constant_range`` is visible in the training results.
     """
-    if metrics_logger is None:
+    infos = _infos(episode)
+    if metrics_logger is None or not infos:
         return
-    infos = [info for info in episode.get_infos() if "motor_constants" in info]
-    if not infos:
-        return
-    constants = np.asarray(infos[-1]["motor_constants"], dtype=np.float64)
-    errors = np.abs([float(info["cross_track_error"]) for info in infos])
-    metrics_logger.log_value("mean_abs_cross_track_error", float(np.mean(errors)))
+    constants = np.asarray(infos[0]["motor_constants"], dtype=np.float64)
     metrics_logger.log_value("motor_constant_min", float(np.min(constants)), reduce="min")
     metrics_logger.log_value("motor_constant_max", float(np.max(constants)), reduce="max")
+
+
+def log_episode_stats(*, episode: Any, metrics_logger: Any = None, **_: Any) -> None:
+    """``on_episode_end`` callback: ``mean_abs_cross_track_error``, the episode's mean
+    |e| (m), averaged over episodes."""
+    infos = _infos(episode)
+    if metrics_logger is None or not infos:
+        return
+    errors = np.abs([float(info["cross_track_error"]) for info in infos])
+    metrics_logger.log_value("mean_abs_cross_track_error", float(np.mean(errors)))
 
 
 def ppo_config(
@@ -228,7 +237,9 @@ def ppo_config(
         route: how workers find the env, one of ``ENV_ROUTES``.
         runner_resources: custom Ray resources per env runner (e.g. ``{"worker_node": 1}``
             to place the runners on a node started with that resource).
-        episode_stats: log :func:`log_episode_stats` per episode.
+        episode_stats: log :func:`log_motor_constants` and :func:`log_episode_stats` per
+            episode (the callbacks import this module, hence ``diffdrive_gym``, in the
+            workers: turn them off to test an env route on its own).
     """
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
@@ -258,7 +269,8 @@ def ppo_config(
         .debugging(seed=seed)
     )
     if episode_stats:
-        config = config.callbacks(on_episode_end=log_episode_stats)
+        config = config.callbacks(on_episode_start=log_motor_constants,
+                                  on_episode_end=log_episode_stats)
     return config
 
 
