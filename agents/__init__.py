@@ -29,13 +29,16 @@ AGENTS: dict[str, tuple[str, str]] = {
     "rllib": ("agents.rllib", "RLlibAgent"),  # needs ray (the rllib venv) and checkpoint=
 }
 """Agent name -> (module, class), imported lazily."""
-AGENT_NAMES: tuple[str, ...] = tuple(AGENTS)
+OPTIONAL_AGENTS: tuple[str, ...] = ("rllib",)
+"""Agents that need more than an env: an extra install (ray) and a checkpoint."""
+AGENT_NAMES: tuple[str, ...] = tuple(name for name in AGENTS if name not in OPTIONAL_AGENTS)
+"""The agents ``make_agent(name)`` builds from the env's settings alone."""
 
 
 def agent_class(name: str) -> type:
     """The class behind an agent name (imports its module), or ValueError listing names."""
     if not isinstance(name, str) or name not in AGENTS:
-        raise ValueError(f"unknown agent {name!r}; choose one of {list(AGENT_NAMES)}")
+        raise ValueError(f"unknown agent {name!r}; choose one of {list(AGENTS)}")
     module, cls = AGENTS[name]
     return getattr(importlib.import_module(module), cls)
 
@@ -56,4 +59,4 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     return cls(**kwargs)
 
 
-__all__ = ["AGENT_NAMES", "Agent", "agent_class", "make_agent"]
+__all__ = ["AGENT_NAMES", "OPTIONAL_AGENTS", "Agent", "agent_class", "make_agent"]

@@ -39,7 +39,7 @@ class RLlibAgent(Agent):
 
         torch.set_num_threads(1)
         self.checkpoint = module_checkpoint(checkpoint)
-        self.module = RLModule.from_checkpoint(str(self.checkpoint))
+        self.module = RLModule.from_checkpoint(str(self.checkpoint.resolve()))  # pyarrow: absolute
         self.module.eval()
         self._dist_cls = self.module.get_inference_action_dist_cls()
         self._torch = torch

@@ -11,7 +11,7 @@ DiffDriveLine-v0:
   rollout_fragment_length: 64
   minibatch_size: 1024
   num_epochs: 5
-  lr: !!float 1e-3
+  lr: [[0, 1.0e-3], [1000000, 1.0e-4]]   # piecewise linear in env steps (constant 1e-3 drifted late)
   gamma: 0.98
   lambda_: 0.95
   clip_param: 0.2

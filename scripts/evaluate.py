@@ -3,6 +3,8 @@
     python scripts/evaluate.py --out outputs/eval                       # shipped PPO policy
     python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
     python scripts/evaluate.py --agents pid lqr --video --out outputs/eval
+    python scripts/evaluate.py --rllib-checkpoint runs/rllib/checkpoint --out outputs/eval
+                                        # + the RLlib policy (needs ray: the rllib venv)
 
 The set (``evaluation_set``): the post's case (K2 = 0.99, starting on the line) and
 episodes with K1, K2 uniform in (0.9, 1.1), beyond the training range (0.95, 1.05), start
@@ -26,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import diffdrive_gym
-from agents import AGENT_NAMES, make_agent
+from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -224,9 +226,13 @@ def write_atomically(path: Path, text: str) -> None:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES), choices=AGENT_NAMES)
+    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES),
+                        choices=[*AGENT_NAMES, *OPTIONAL_AGENTS])
     parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
     parser.add_argument("--ppo-stats", default=None, help="default: vecnormalize.pkl beside it")
+    parser.add_argument("--rllib-checkpoint", type=Path, default=None,
+                        help="an RLlib checkpoint (train_rllib.py --out DIR: DIR/checkpoint);"
+                             " adds the 'rllib' agent")
     parser.add_argument("--episodes", type=int, default=24, help="random episodes (+ post case)")
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
     parser.add_argument("--no-plots", dest="plots", action="store_false")
@@ -234,13 +240,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.rllib_checkpoint is not None and "rllib" not in args.agents:
+        args.agents.append("rllib")
+    if "rllib" in args.agents and args.rllib_checkpoint is None:
+        parser.error("the 'rllib' agent needs --rllib-checkpoint PATH")
     return args
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats}}
+    agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats},
+                    "rllib": {"checkpoint": args.rllib_checkpoint}}
     episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
     table = markdown_table(summary)
     print(table)

@@ -66,6 +66,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="JSON object of env constructor keywords")
     parser.add_argument("--address", default=None,
                         help="join this Ray cluster (host:port or 'auto'); else start one")
+    parser.add_argument("--node-ip-address", default=None,
+                        help="this driver's IP as the cluster knows it (multi-NIC hosts, "
+                             "loopback test clusters); default: Ray's guess")
     parser.add_argument("--num-cpus", type=int, default=None,
                         help="CPUs of the local Ray (no --address); default runners + 1")
     parser.add_argument("--num-env-runners", type=int,
@@ -134,6 +137,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                             "include_dashboard": False, "log_to_driver": True}
     if args.address:
         init["address"] = args.address
+    if args.node_ip_address:
+        init["_node_ip_address"] = args.node_ip_address
     else:
         init["num_cpus"] = args.num_cpus or args.num_env_runners + 1
     owns_ray = not ray.is_initialized()  # else: a caller's Ray (a notebook, the tests)

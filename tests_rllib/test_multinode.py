@@ -1,0 +1,126 @@
+"""The multi-node recipe, run for real: two Ray nodes on the loopback address.
+
+A head node (1 CPU) and a second node (1 CPU, custom resource ``worker_node``) started
+with ``ray start --block`` in their own process groups and temp dirs; a short
+``train_rllib.py --address ... --runner-resources '{"worker_node": 1}'`` whose env
+runner must land on the second node; then both nodes are stopped by their process
+groups (never ``ray stop``, which would end every Ray process on the machine, other
+users' included), and any process still naming our temp dir is killed by pid.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from conftest import REPO, short_tmpdir
+
+RAY = str(Path(sys.executable).with_name("ray"))
+START_TIMEOUT_S = 90.0
+TRAIN_TIMEOUT_S = 240.0
+READY = "block forever"
+# Ray turns 127.0.0.1 into the host's routable IP (services.resolve_ip_for_localhost), so
+# each node gets a loopback address of its own from 127.0.0.0/8 instead.
+HEAD_IP, WORKER_IP = "127.0.0.2", "127.0.0.3"  # what `ray start --block` prints once the node is up
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def start_node(args: list[str], log: Path) -> subprocess.Popen:
+    """``ray start --block ARGS`` in a new session; returns once the node is up."""
+    handle = open(log, "w")  # noqa: SIM115 - closed with the process
+    proc = subprocess.Popen([RAY, "start", "--block", "--disable-usage-stats", *args],
+                            stdout=handle, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            start_new_session=True, env={**os.environ, "RAY_DEDUP_LOGS": "0"})
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while READY not in log.read_text():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            raise RuntimeError(f"ray start {args} failed:\n{log.read_text()[-3000:]}")
+        time.sleep(0.5)
+    return proc
+
+
+def stop_node(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    """SIGTERM the node's process group, SIGKILL it if it lingers."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=timeout)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def kill_stragglers(marker: str) -> list[int]:
+    """Kill (by pid) processes whose command line names ``marker`` (our temp dir)."""
+    killed = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if marker in cmdline:
+            try:
+                os.kill(int(entry.name), signal.SIGKILL)
+                killed.append(int(entry.name))
+            except ProcessLookupError:
+                pass
+    return killed
+
+
+def test_env_runners_run_on_the_second_loopback_node(tmp_path):
+    temp_dir = short_tmpdir("rmn_")
+    head_dir, worker_dir = f"{temp_dir}/h", f"{temp_dir}/w"
+    port = free_port()
+    address = f"{HEAD_IP}:{port}"
+    nodes: list[subprocess.Popen] = []
+    try:
+        nodes.append(start_node(
+            ["--head", f"--port={port}", "--num-cpus=1", f"--node-ip-address={HEAD_IP}",
+             "--include-dashboard=false", f"--temp-dir={head_dir}"], tmp_path / "head.log"))
+        nodes.append(start_node(
+            [f"--address={address}", "--num-cpus=1", f"--node-ip-address={WORKER_IP}",
+             '--resources={"worker_node": 1}', f"--temp-dir={worker_dir}"],
+            tmp_path / "worker.log"))
+        hyperparams = tmp_path / "hp.yml"
+        hyperparams.write_text(json.dumps({"DiffDriveLine-v0": {
+            "rollout_fragment_length": 32, "minibatch_size": 256, "num_epochs": 1,
+            "model": {"fcnet_hiddens": [32, 32]}}}))
+        out = tmp_path / "run"
+        run = subprocess.run(
+            [sys.executable, str(REPO / "scripts" / "train_rllib.py"), "--address", address,
+             "--node-ip-address", HEAD_IP,
+             "--num-env-runners", "1", "--envs-per-runner", "16", "--timesteps", "500",
+             "--runner-resources", '{"worker_node": 1}', "--hyperparams", str(hyperparams),
+             "--out", str(out)],
+            capture_output=True, text=True, timeout=TRAIN_TIMEOUT_S, cwd=REPO)
+        assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-4000:]
+        summary = json.loads((out / "summary.json").read_text())
+        alive = [n for n in summary["nodes"] if n["alive"]]
+        assert sorted(n["address"] for n in alive) == [HEAD_IP, WORKER_IP]  # loopback only
+        second = [n["node_id"] for n in alive if n["resources"].get("worker_node")]
+        assert [n["address"] for n in alive if n["node_id"] in second] == [WORKER_IP]
+        assert summary["env_runner_nodes"] == second  # the one runner ran on node 2
+        assert summary["cluster_cpus"] == 2.0 and summary["steps"] >= 500
+    finally:
+        for proc in reversed(nodes):
+            stop_node(proc)
+        kill_stragglers(temp_dir)
+        shutil.rmtree(temp_dir, ignore_errors=True)
+    assert all(proc.poll() is not None for proc in nodes)
