@@ -51,8 +51,9 @@ def start_node(args: list[str], log: Path) -> subprocess.Popen:
     return proc
 
 
-def stop_node(proc: subprocess.Popen, timeout: float = 30.0) -> None:
-    """SIGTERM the node's process group, SIGKILL it if it lingers."""
+def stop_node(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    """SIGTERM the node's process group, SIGKILL it if it lingers (a throwaway test
+    cluster: no need to wait out Ray's 30 s drain)."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
         try:
             os.killpg(proc.pid, sig)
