@@ -23,7 +23,7 @@ SMALL_MACHINE_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                      "SDL_VIDEODRIVER": "dummy", "MPLBACKEND": "Agg"}
 
 
-@nox.session(venv_backend="venv")
+@nox.session(venv_backend="venv")  # pip: the machine's pip config (indexes, constraints)
 def rllib(session: nox.Session) -> None:
     """Install ``.[rllib,dev-light]`` beside a pinned CPU torch and run ``tests_rllib``."""
     session.install("--quiet", "--upgrade", "pip", "setuptools>=77", "wheel")

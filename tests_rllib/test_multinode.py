@@ -85,7 +85,7 @@ def kill_stragglers(marker: str) -> list[int]:
     return killed
 
 
-def test_env_runners_run_on_the_second_loopback_node(tmp_path):
+def test_env_runners_run_on_the_second_loopback_node(tmp_path: Path) -> None:
     temp_dir = short_tmpdir("rmn_")
     head_dir, worker_dir = f"{temp_dir}/h", f"{temp_dir}/w"
     port = free_port()

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
+import train_rllib
 
 import diffdrive_gym
-import train_rllib
 from agents import make_agent
 from diffdrive_gym import rllib as drl
 
@@ -29,7 +30,8 @@ def short_run(out: Path, *extra: str) -> dict:
     return train_rllib.train(args)
 
 
-def test_training_writes_checkpoint_restores_and_runs_as_agent(ray_local, tmp_path):
+def test_training_writes_checkpoint_restores_and_runs_as_agent(ray_local: None,
+                                                               tmp_path: Path) -> None:
     first = short_run(tmp_path / "first")
     checkpoint = Path(first["checkpoint"])
     assert (checkpoint / "rllib_checkpoint.json").is_file()
@@ -61,7 +63,7 @@ def test_training_writes_checkpoint_restores_and_runs_as_agent(ray_local, tmp_pa
     env.close()
 
 
-def one_iteration(config) -> dict:
+def one_iteration(config: Any) -> dict:
     algo = config.build_algo()
     try:
         return algo.train()
@@ -70,7 +72,7 @@ def one_iteration(config) -> dict:
 
 
 @pytest.mark.parametrize("route", ["module", "register_env"])
-def test_env_reaches_workers_by_route(ray_local, route):
+def test_env_reaches_workers_by_route(ray_local: None, route: str) -> None:
     """Without the callbacks nothing else imports diffdrive_gym in the workers."""
     config = drl.ppo_config(num_env_runners=1, envs_per_runner=16, hyperparams=SMALL,
                             route=route, episode_stats=False)
@@ -81,7 +83,7 @@ def test_env_reaches_workers_by_route(ray_local, route):
     assert result["env_runners"]["num_env_steps_sampled_lifetime"] >= 512
 
 
-def test_env_reaches_workers_by_setup_hook(tmp_path):
+def test_env_reaches_workers_by_setup_hook(tmp_path: Path) -> None:
     """The bare id with ``worker_process_setup_hook``: a Ray of its own (a subprocess),
     since the hook is a ``ray.init`` argument."""
     import subprocess
@@ -100,7 +102,7 @@ def test_env_reaches_workers_by_setup_hook(tmp_path):
     assert summary["route"] == "setup_hook" and summary["steps"] >= 400
 
 
-def test_env_config_reaches_the_constructor(ray_local):
+def test_env_config_reaches_the_constructor(ray_local: None) -> None:
     config = drl.ppo_config(env_config={"motor_constant_range": (0.8, 0.85)},
                             num_env_runners=1, envs_per_runner=16, hyperparams=SMALL)
     assert config.env_config == {"motor_constant_range": (0.8, 0.85)}
@@ -112,13 +114,14 @@ def test_env_config_reaches_the_constructor(ray_local):
     assert default["motor_constant_min"] >= 0.95 and default["motor_constant_max"] <= 1.05
 
 
-def test_unknown_env_config_key_is_a_clear_error_before_training(monkeypatch, tmp_path):
+def test_unknown_env_config_key_is_a_clear_error_before_training(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['bogus'\].*motor_constant_range"):
         drl.ppo_config(env_config={"bogus": 1, "v_ref": 2.0})
 
     import ray
 
-    def no_ray(*args, **kwargs):
+    def no_ray(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("Ray must not start for a bad env_config")
 
     monkeypatch.setattr(ray, "init", no_ray)
@@ -128,12 +131,12 @@ def test_unknown_env_config_key_is_a_clear_error_before_training(monkeypatch, tm
     assert not (tmp_path / "never").exists()
 
 
-def test_bad_env_config_value_fails_in_the_driver():
+def test_bad_env_config_value_fails_in_the_driver() -> None:
     with pytest.raises(ValueError, match="motor_constant_range"):
         drl.check_env_config(diffdrive_gym.ENV_ID, {"motor_constant_range": (1.2, 0.8)})
 
 
-def test_allowed_keys_come_from_the_vector_entry_point():
+def test_allowed_keys_come_from_the_vector_entry_point() -> None:
     keys = drl.env_constructor_keys("diffdrive_gym:DiffDriveLine-v0")
     assert "motor_constant_range" in keys and "v_ref" in keys
     assert "num_envs" not in keys and "render_mode" not in keys

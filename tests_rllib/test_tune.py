@@ -4,6 +4,7 @@ the best checkpoint is an agent."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import tune_rllib
@@ -11,7 +12,7 @@ import tune_rllib
 from agents import make_agent
 
 
-def test_grid_over_lr_and_an_env_key_writes_table_and_best_checkpoint(tmp_path):
+def test_grid_over_lr_and_an_env_key_writes_table_and_best_checkpoint(tmp_path: Path) -> None:
     out = tmp_path / "tune"
     code = tune_rllib.main(["--lr", "3e-4", "1e-3", "--env-key", "motor_constant_range",
                             "--env-values", "[0.8, 0.85]", "[1.1, 1.2]",
@@ -32,7 +33,7 @@ def test_grid_over_lr_and_an_env_key_writes_table_and_best_checkpoint(tmp_path):
     assert agent.act([0.0] * 12).shape == (2,)
 
 
-def test_unknown_env_key_fails_before_ray(monkeypatch, tmp_path):
+def test_unknown_env_key_fails_before_ray(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     import ray
 
     monkeypatch.setattr(ray, "init", lambda *a, **k: pytest.fail("Ray started"))
