@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
         ray.init(**init)
     try:
         tuner = tune.Tuner(
-            "PPO",
+            config.algo_class,  # not "PPO": the name makes Tune import every algorithm
             param_space=param_space,
             tune_config=tune.TuneConfig(max_concurrent_trials=args.max_concurrent or None),
             run_config=tune.RunConfig(
