@@ -7,7 +7,11 @@ One Algorithm with two remote env runners (1 CPU each, native vector env). Sampl
 alternating (ABAB...) so a change in the machine's load hits both alike; the ratio of
 their env steps/s is the scaling. Then runner 1 samples under cProfile, which splits its
 time into the project's vector env (``LineTrackingVectorEnv.step``/``reset``), RLlib's
-info wrapper and the rest (RLModule inference, connectors, episode bookkeeping).
+info wrapper and the rest (RLModule inference, connectors, episode bookkeeping), and once
+more with only the env's step/reset timed (perf_counter): cProfile's per-call overhead
+weighs on RLlib's many small Python calls, not on the compiled env, so the timed share is
+the undistorted one. The machine is shared: two plain CPU-bound processes, timed before
+and after, give the best 2-vs-1 ratio the machine allowed meanwhile (``machine_ceiling``).
 Writes ``bench.json`` to --out (with the machine's CPU count and load).
 """
 
@@ -30,9 +34,11 @@ from diffdrive_gym import rllib as drl  # noqa: E402
 ENV_FILE = "line_tracking_vector.py"
 
 
-def sample_steps(runner: Any, steps: int) -> int:
-    """Inside an env runner: sample ``steps`` env steps, return how many were taken."""
-    return sum(len(episode) for episode in runner.sample(num_timesteps=steps))
+def sample_steps(runner: Any, steps: int) -> tuple[int, float, float]:
+    """Inside an env runner: sample ``steps`` env steps; (steps taken, CPU s, wall s)."""
+    cpu, wall = time.process_time(), time.perf_counter()
+    taken = sum(len(episode) for episode in runner.sample(num_timesteps=steps))
+    return taken, time.process_time() - cpu, time.perf_counter() - wall
 
 
 def profile_sample(runner: Any, steps: int) -> dict[str, float]:
@@ -55,6 +61,49 @@ def profile_sample(runner: Any, steps: int) -> dict[str, float]:
     return {"total_s": total, "env_s": env, "wrapper_s": max(wrapper - env, 0.0)}
 
 
+def timed_env_share(runner: Any, steps: int) -> dict[str, float]:
+    """Inside an env runner: one ``sample`` with the vector env's step/reset timed by
+    perf_counter (no profiler overhead, which inflates RLlib's many small Python calls
+    far more than the compiled env); seconds in the env and in all of ``sample``."""
+    env = runner.env.unwrapped
+    spent = [0.0]
+
+    def timed(method: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                spent[0] += time.perf_counter() - start
+        return call
+
+    env.step, env.reset = timed(env.step), timed(env.reset)
+    try:
+        start = time.perf_counter()
+        runner.sample(num_timesteps=steps)
+        total = time.perf_counter() - start
+    finally:
+        del env.step, env.reset  # back to the class's methods
+    return {"total_s": total, "env_s": spent[0]}
+
+
+BURN = ("import time\nend = time.perf_counter() + {s}\nn = 0\n"
+        "while time.perf_counter() < end:\n    n += 1\nprint(n)")
+
+
+def machine_ceiling(seconds: float = 2.0) -> float:
+    """How much more work two CPU-bound processes do than one, right now (<= 2.0):
+    the best 2-vs-1 scaling this shared machine allows at the time of the measurement."""
+    import subprocess
+
+    def burn(n: int) -> int:
+        procs = [subprocess.Popen([sys.executable, "-c", BURN.format(s=seconds)],
+                                  stdout=subprocess.PIPE, text=True) for _ in range(n)]
+        return sum(int(proc.communicate()[0]) for proc in procs)
+
+    return burn(2) / burn(1)
+
+
 def bench(args: argparse.Namespace) -> dict[str, Any]:
     import ray
 
@@ -68,25 +117,31 @@ def bench(args: argparse.Namespace) -> dict[str, Any]:
         ids = group.healthy_worker_ids()
         assert len(ids) == 2, ids
 
-        def timed(worker_ids: list[int]) -> tuple[int, float]:
+        def timed(worker_ids: list[int]) -> tuple[int, float, float, float]:
             start = time.perf_counter()
-            counts = group.foreach_env_runner(lambda r: sample_steps(r, args.steps),
-                                              remote_worker_ids=worker_ids,
-                                              local_env_runner=False)
-            return sum(counts), time.perf_counter() - start
+            calls = group.foreach_env_runner(lambda r: sample_steps(r, args.steps),
+                                             remote_worker_ids=worker_ids,
+                                             local_env_runner=False)
+            return (sum(c[0] for c in calls), time.perf_counter() - start,
+                    sum(c[1] for c in calls), sum(c[2] for c in calls))
 
         timed(ids)  # warm-up: first resets, numba caches, module weights
-        one = {"steps": 0, "s": 0.0}
-        two = {"steps": 0, "s": 0.0}
+        ceilings = [machine_ceiling()]
+        one = {"steps": 0, "s": 0.0, "cpu_s": 0.0, "runner_wall_s": 0.0}
+        two = dict(one)
         for _ in range(args.repeats):
             for tally, worker_ids in ((one, ids[:1]), (two, ids)):
-                steps, seconds = timed(worker_ids)
-                tally["steps"] += steps
-                tally["s"] += seconds
+                for key, value in zip(("steps", "s", "cpu_s", "runner_wall_s"),
+                                      timed(worker_ids), strict=True):
+                    tally[key] += value
+        ceilings.append(machine_ceiling())
         rate_one, rate_two = one["steps"] / one["s"], two["steps"] / two["s"]
         profile = group.foreach_env_runner(lambda r: profile_sample(r, args.steps),
                                            remote_worker_ids=ids[:1],
                                            local_env_runner=False)[0]
+        timers = group.foreach_env_runner(lambda r: timed_env_share(r, args.steps),
+                                          remote_worker_ids=ids[:1],
+                                          local_env_runner=False)[0]
         algo.stop()
     finally:
         ray.shutdown()
@@ -97,9 +152,17 @@ def bench(args: argparse.Namespace) -> dict[str, Any]:
         "repeats": args.repeats,
         "one_runner_steps_per_s": rate_one, "two_runners_steps_per_s": rate_two,
         "scaling_2_vs_1": rate_two / rate_one,
+        "machine_ceiling_2_vs_1": sum(ceilings) / len(ceilings),  # two plain CPU burners
+        "scaling_of_ceiling": rate_two / rate_one / (sum(ceilings) / len(ceilings)),
+        # the share of a core each runner got while sampling (1.0: a core of its own);
+        # below 1 with two runners, other processes held part of the two cores
+        "cpu_per_runner_alone": one["cpu_s"] / one["runner_wall_s"],
+        "cpu_per_runner_both": two["cpu_s"] / two["runner_wall_s"],
         "profile": profile,
-        "env_share_of_sampling": profile["env_s"] / profile["total_s"],
-        "wrapper_share_of_sampling": profile["wrapper_s"] / profile["total_s"],
+        "env_share_of_sampling_cprofile": profile["env_s"] / profile["total_s"],
+        "wrapper_share_of_sampling_cprofile": profile["wrapper_s"] / profile["total_s"],
+        "timers": timers,
+        "env_share_of_sampling_timed": timers["env_s"] / timers["total_s"],
     }
 
 
