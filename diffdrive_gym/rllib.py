@@ -224,6 +224,8 @@ def ppo_config(
     route: str = "module",
     runner_resources: Mapping[str, float] | None = None,
     episode_stats: bool = True,
+    normalize_actions: bool = False,
+    vectorize_mode: str = "vector_entry_point",
 ) -> Any:
     """An RLlib ``PPOConfig`` (new API stack) on the native vector env.
 
@@ -237,6 +239,10 @@ def ppo_config(
         route: how workers find the env, one of ``ENV_ROUTES``.
         runner_resources: custom Ray resources per env runner (e.g. ``{"worker_node": 1}``
             to place the runners on a node started with that resource).
+        normalize_actions: RLlib's action (un)squashing; off by default: the action
+            space is already [-1, 1] and the env clips (on only for comparisons).
+        vectorize_mode: ``gym_env_vectorize_mode``; "vector_entry_point" (default) runs
+            the native vector env, "sync" RLlib's SyncVectorEnv of single envs.
         episode_stats: log :func:`log_motor_constants` and :func:`log_episode_stats` per
             episode (the callbacks import this module, hence ``diffdrive_gym``, in the
             workers: turn them off to test an env route on its own).
@@ -257,9 +263,9 @@ def ppo_config(
     config = (
         PPOConfig()
         .environment(env_for_route(env_id, route), env_config=env_config,
-                     normalize_actions=False, clip_actions=False)
+                     normalize_actions=normalize_actions, clip_actions=False)
         .env_runners(num_env_runners=num_env_runners, num_envs_per_env_runner=envs_per_runner,
-                     gym_env_vectorize_mode="vector_entry_point",
+                     gym_env_vectorize_mode=vectorize_mode,
                      num_cpus_per_env_runner=1,
                      custom_resources_per_env_runner=dict(runner_resources or {}),
                      rollout_fragment_length="auto")

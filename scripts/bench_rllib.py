@@ -87,6 +87,33 @@ def timed_env_share(runner: Any, steps: int) -> dict[str, float]:
     return {"total_s": total, "env_s": spent[0]}
 
 
+ABLATIONS = {
+    "default": {},
+    "normalize_actions=True": {"normalize_actions": True},
+    "gym_env_vectorize_mode=sync": {"vectorize_mode": "sync"},
+}
+
+
+def one_runner_rates(args: argparse.Namespace, rounds: int = 3) -> dict[str, float]:
+    """Env steps/s of one runner's ``sample`` per setting in ``ABLATIONS`` (one Algorithm
+    each, all alive at once, measured in turns so load changes hit them alike)."""
+    algos = {name: drl.ppo_config(num_env_runners=0, envs_per_runner=args.envs_per_runner,
+                                  seed=0, episode_stats=False, **kwargs).build_algo()
+             for name, kwargs in ABLATIONS.items()}
+    steps = dict.fromkeys(algos, 0)
+    seconds = dict.fromkeys(algos, 0.0)
+    for algo in algos.values():  # warm-up
+        sample_steps(algo.env_runner, args.steps)
+    for _ in range(rounds):
+        for name, algo in algos.items():
+            taken, _, wall = sample_steps(algo.env_runner, args.steps)
+            steps[name] += taken
+            seconds[name] += wall
+    for algo in algos.values():
+        algo.stop()
+    return {name: steps[name] / seconds[name] for name in algos}
+
+
 BURN = ("import time\nend = time.perf_counter() + {s}\nn = 0\n"
         "while time.perf_counter() < end:\n    n += 1\nprint(n)")
 
@@ -143,9 +170,11 @@ def bench(args: argparse.Namespace) -> dict[str, Any]:
                                           remote_worker_ids=ids[:1],
                                           local_env_runner=False)[0]
         algo.stop()
+        ablations = one_runner_rates(args) if args.ablations else {}
     finally:
         ray.shutdown()
     return {
+        "one_runner_ablations_steps_per_s": ablations,
         "cpu_count": os.cpu_count(), "ray_cpus": 2,
         "load_average_1min": os.getloadavg()[0],
         "envs_per_runner": args.envs_per_runner, "steps_per_call": args.steps,
@@ -171,6 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envs-per-runner", type=int, default=64)
     parser.add_argument("--steps", type=int, default=8192, help="env steps per runner call")
     parser.add_argument("--repeats", type=int, default=4)
+    parser.add_argument("--ablations", action="store_true",
+                        help="also: one runner with normalize_actions / sync vectorisation")
     parser.add_argument("--out", type=Path, default=Path("runs/bench_rllib"))
     args = parser.parse_args(argv)
     result = bench(args)
