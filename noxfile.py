@@ -34,4 +34,5 @@ def rllib(session: nox.Session) -> None:
                 "'| torch', torch.__version__)")
     env = {**SMALL_MACHINE_ENV, **{k: v for k, v in os.environ.items()
                                    if k in ("RAY_TMPDIR",)}}
-    session.run("python", "-m", "pytest", "-q", "tests_rllib", *session.posargs, env=env)
+    session.run("python", "-m", "pytest", "-q", "--durations=5", "tests_rllib", *session.posargs,
+                env=env)

@@ -37,6 +37,13 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
+def own_ports() -> list[str]:
+    """Free ports for the per-node services whose defaults are fixed numbers (another
+    Ray on this machine, e.g. a colleague's, may hold them)."""
+    return [f"--dashboard-agent-listen-port={free_port()}",
+            f"--metrics-export-port={free_port()}"]
+
+
 def start_node(args: list[str], log: Path) -> subprocess.Popen:
     """``ray start --block ARGS`` in a new session; returns once the node is up."""
     handle = open(log, "w")  # noqa: SIM115 - closed with the process
@@ -94,10 +101,11 @@ def test_env_runners_run_on_the_second_loopback_node(tmp_path: Path) -> None:
     try:
         nodes.append(start_node(
             ["--head", f"--port={port}", "--num-cpus=1", f"--node-ip-address={HEAD_IP}",
-             "--include-dashboard=false", f"--temp-dir={head_dir}"], tmp_path / "head.log"))
+             "--include-dashboard=false", f"--temp-dir={head_dir}", *own_ports()],
+            tmp_path / "head.log"))
         nodes.append(start_node(
             [f"--address={address}", "--num-cpus=1", f"--node-ip-address={WORKER_IP}",
-             '--resources={"worker_node": 1}', f"--temp-dir={worker_dir}"],
+             '--resources={"worker_node": 1}', f"--temp-dir={worker_dir}", *own_ports()],
             tmp_path / "worker.log"))
         hyperparams = tmp_path / "hp.yml"
         hyperparams.write_text(json.dumps({"DiffDriveLine-v0": {
