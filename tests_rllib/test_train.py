@@ -83,6 +83,16 @@ def test_env_reaches_workers_by_route(ray_local: None, route: str) -> None:
     assert result["env_runners"]["num_env_steps_sampled_lifetime"] >= 512
 
 
+def test_bare_id_fails_in_the_workers_without_a_route(ray_local: None) -> None:
+    """Why the routes exist: the workers never imported diffdrive_gym. (RLlib 2.61's
+    driver reports the runner's NameNotFound as an IndexError from build_algo.)"""
+    config = drl.ppo_config(num_env_runners=1, envs_per_runner=4, hyperparams=SMALL,
+                            route="setup_hook", episode_stats=False)  # no hook in ray_local
+    assert config.env == "DiffDriveLine-v0"
+    with pytest.raises(Exception):  # noqa: B017 - RLlib's wrapping varies by version
+        config.build_algo()
+
+
 def test_env_reaches_workers_by_setup_hook(tmp_path: Path) -> None:
     """The bare id with ``worker_process_setup_hook``: a Ray of its own (a subprocess),
     since the hook is a ``ray.init`` argument."""
