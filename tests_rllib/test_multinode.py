@@ -3,7 +3,8 @@
 A head node (1 CPU) and a second node (1 CPU, custom resource ``worker_node``) started
 with ``ray start --block`` in their own process groups and temp dirs; a short
 ``train_rllib.py --address ... --runner-resources '{"worker_node": 1}'`` whose env
-runner must land on the second node; then both nodes are stopped by their process
+runner must land on the second node (with the bare id and the worker setup hook, the
+env route that needs a ``ray.init`` of its own); then both nodes are stopped by their process
 groups (never ``ray stop``, which would end every Ray process on the machine, other
 users' included), and any process still naming our temp dir is killed by pid.
 """
@@ -114,7 +115,7 @@ def test_env_runners_run_on_the_second_loopback_node(tmp_path: Path) -> None:
         out = tmp_path / "run"
         run = subprocess.run(
             [sys.executable, str(REPO / "scripts" / "train_rllib.py"), "--address", address,
-             "--node-ip-address", HEAD_IP,
+             "--node-ip-address", HEAD_IP, "--route", "setup_hook",  # the bare id + hook
              "--num-env-runners", "1", "--envs-per-runner", "16", "--timesteps", "500",
              "--runner-resources", '{"worker_node": 1}', "--hyperparams", str(hyperparams),
              "--out", str(out)],
@@ -127,6 +128,7 @@ def test_env_runners_run_on_the_second_loopback_node(tmp_path: Path) -> None:
         assert [n["address"] for n in alive if n["node_id"] in second] == [WORKER_IP]
         assert summary["env_runner_nodes"] == second  # the one runner ran on node 2
         assert summary["cluster_cpus"] == 2.0 and summary["steps"] >= 500
+        assert summary["route"] == "setup_hook"  # the hook ran on the second node too
     finally:
         for proc in reversed(nodes):
             stop_node(proc)

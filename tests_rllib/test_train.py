@@ -73,7 +73,9 @@ def one_iteration(config: Any) -> dict:
 
 @pytest.mark.parametrize("route", ["module", "register_env"])
 def test_env_reaches_workers_by_route(ray_local: None, route: str) -> None:
-    """Without the callbacks nothing else imports diffdrive_gym in the workers."""
+    """Without the callbacks nothing else imports diffdrive_gym in the workers. (The
+    third route, the bare id with ``worker_process_setup_hook``, needs a ``ray.init``
+    of its own: test_multinode's run uses it.)"""
     config = drl.ppo_config(num_env_runners=1, envs_per_runner=16, hyperparams=SMALL,
                             route=route, episode_stats=False)
     expected = {"module": "diffdrive_gym:DiffDriveLine-v0",
@@ -91,25 +93,6 @@ def test_bare_id_fails_in_the_workers_without_a_route(ray_local: None) -> None:
     assert config.env == "DiffDriveLine-v0"
     with pytest.raises(Exception):  # noqa: B017 - RLlib's wrapping varies by version
         config.build_algo()
-
-
-def test_env_reaches_workers_by_setup_hook(tmp_path: Path) -> None:
-    """The bare id with ``worker_process_setup_hook``: a Ray of its own (a subprocess),
-    since the hook is a ``ray.init`` argument."""
-    import subprocess
-    import sys
-
-    hyperparams = tmp_path / "hp.yml"
-    hyperparams.write_text(json.dumps({diffdrive_gym.ENV_ID: SMALL}))
-    out = tmp_path / "hook"
-    run = subprocess.run(
-        [sys.executable, str(Path(train_rllib.__file__)), "--route", "setup_hook",
-         "--num-env-runners", "1", "--envs-per-runner", "16", "--timesteps", "400",
-         "--hyperparams", str(hyperparams), "--num-cpus", "2", "--out", str(out)],
-        capture_output=True, text=True, timeout=240)
-    assert run.returncode == 0, run.stderr[-3000:]
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["route"] == "setup_hook" and summary["steps"] >= 400
 
 
 def test_env_config_reaches_the_constructor(ray_local: None) -> None:
