@@ -16,7 +16,9 @@ the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also tak
 ``gains``, "lqr" ``weights``, ``integral_band`` and ``curvature_lead``, "pure_pursuit"
 ``gains``, "ppo" ``model_path`` and ``stats_path``. Every agent works on the line task
 (``DiffDriveLine-v0``) and the path task (``DiffDrivePath-v0``); "ppo" picks the shipped
-policy of the env's task. Importing this package never imports torch: "ppo" is imported on demand.
+policy of the env's task. "rllib" takes ``checkpoint`` (an RLlib checkpoint; needs Ray,
+the ``rllib`` extra). Importing this package never imports torch or ray: "ppo" and
+"rllib" are imported on demand.
 """
 
 from __future__ import annotations
@@ -33,15 +35,19 @@ AGENTS: dict[str, tuple[str, str]] = {
     "lqr": ("agents.lqr", "LQRAgent"),
     "pure_pursuit": ("agents.pure_pursuit", "PurePursuitAgent"),
     "ppo": ("agents.ppo", "PPOAgent"),
+    "rllib": ("agents.rllib", "RLlibAgent"),  # needs ray (the rllib venv) and checkpoint=
 }
 """Agent name -> (module, class), imported lazily."""
-AGENT_NAMES: tuple[str, ...] = tuple(AGENTS)
+OPTIONAL_AGENTS: tuple[str, ...] = ("rllib",)
+"""Agents that need more than an env: an extra install (ray) and a checkpoint."""
+AGENT_NAMES: tuple[str, ...] = tuple(name for name in AGENTS if name not in OPTIONAL_AGENTS)
+"""The agents ``make_agent(name)`` builds from the env's settings alone."""
 
 
 def agent_class(name: str) -> type:
     """The class behind an agent name (imports its module), or ValueError listing names."""
     if not isinstance(name, str) or name not in AGENTS:
-        raise ValueError(f"unknown agent {name!r}; choose one of {list(AGENT_NAMES)}")
+        raise ValueError(f"unknown agent {name!r}; choose one of {list(AGENTS)}")
     module, cls = AGENTS[name]
     return getattr(importlib.import_module(module), cls)
 
@@ -64,4 +70,4 @@ def make_agent(name: str, env: Any = None, **kwargs: Any) -> Agent:
     return cls(env, **kwargs)
 
 
-__all__ = ["AGENT_NAMES", "Agent", "agent_class", "make_agent"]
+__all__ = ["AGENT_NAMES", "OPTIONAL_AGENTS", "Agent", "agent_class", "make_agent"]

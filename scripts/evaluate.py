@@ -4,6 +4,8 @@
     python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
     python scripts/evaluate.py --agents pid lqr --video --out outputs/eval
     python scripts/evaluate.py --task path --out outputs/eval_path      # DiffDrivePath-v0
+    python scripts/evaluate.py --rllib-checkpoint runs/rllib/checkpoint --out outputs/eval
+                                        # + the RLlib policy (needs ray: the rllib venv)
 
 Line task (``--task line``, DiffDriveLine-v0, ``evaluation_set``): the post's case
 (K2 = 0.99, starting on the line) and episodes with K1, K2 uniform in (0.9, 1.1), beyond
@@ -37,7 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 import diffdrive_gym
-from agents import AGENT_NAMES, make_agent
+from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
 from diffdrive_gym.cache import write_atomically
 
 EVALUATION_SEED = 2026
@@ -418,9 +420,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=("line", "path"), default="line",
                         help="line: DiffDriveLine-v0; path: DiffDrivePath-v0")
-    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES), choices=AGENT_NAMES)
+    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES),
+                        choices=[*AGENT_NAMES, *OPTIONAL_AGENTS])
     parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
     parser.add_argument("--ppo-stats", default=None, help="default: vecnormalize.pkl beside it")
+    parser.add_argument("--rllib-checkpoint", type=Path, default=None,
+                        help="an RLlib checkpoint (train_rllib.py --out DIR: DIR/checkpoint);"
+                             " adds the 'rllib' agent")
     parser.add_argument("--episodes", type=int, default=None,
                         help="random episodes (line: 24, + the post case; path: 12, + the "
                              "named shapes)")
@@ -436,13 +442,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--episodes must be >= 0, got {args.episodes}")
     if args.video and args.task == "path":
         parser.error("--video records the line task's post case; not with --task path")
+    if args.rllib_checkpoint is not None and "rllib" not in args.agents:
+        args.agents.append("rllib")
+    if "rllib" in args.agents and args.rllib_checkpoint is None:
+        parser.error("the 'rllib' agent needs --rllib-checkpoint PATH")
     return args
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats}}
+    agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats},
+                    "rllib": {"checkpoint": args.rllib_checkpoint}}
     if args.task == "path":
         return main_path(args, agent_kwargs)
     episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
