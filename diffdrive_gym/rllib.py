@@ -77,10 +77,14 @@ def env_constructor_keys(env_id: str = diffdrive_gym.ENV_ID) -> tuple[str, ...]:
     if spec.vector_entry_point is None:
         raise ValueError(f"{env_id!r} has no vector_entry_point: RLlib runs the native "
                          "vector env (gym_env_vectorize_mode='vector_entry_point')")
-    signature = inspect.signature(_resolve(spec.vector_entry_point))
-    return tuple(p.name for p in signature.parameters.values()
-                 if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-                 and p.name not in EXCLUDED_KEYS)
+    env_class = _resolve(spec.vector_entry_point)
+    keywords = getattr(env_class, "constructor_keywords", None)
+    if keywords is not None:  # a diffdrive-gym env: its arguments and its task's settings
+        names = keywords()
+    else:
+        names = [p.name for p in inspect.signature(env_class).parameters.values()
+                 if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    return tuple(name for name in names if name not in EXCLUDED_KEYS)
 
 
 def validate_env_config(env_id: str, env_config: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -4,6 +4,8 @@ spaces, names and drawing. Both hold a :class:`~diffdrive_gym.envs.batch.RobotBa
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -63,6 +65,7 @@ class TaskEnvMixin:
 
     task_class: ClassVar[type[TrackingTask]] = LineTask
     batch: RobotBatch
+    _renderers: list[Any] | tuple = ()  # until made: close() after a failed __init__ works
 
     def _make_batch(self, n: int, task: TrackingTask | None, params: Any, hub_force: str,
                     settings: Mapping[str, Any]) -> None:
@@ -78,6 +81,14 @@ class TaskEnvMixin:
                     lambda self, name=name: getattr(self.batch.task, name),
                     lambda self, value, name=name: self.set_task(**{name: value}),
                     doc=f"The task's ``{name}`` (settable between episodes)."))
+
+    @classmethod
+    def constructor_keywords(cls) -> tuple[str, ...]:
+        """Every keyword the constructor takes: its own arguments, then the fields of
+        ``task_class`` (passed through ``**task_settings``)."""
+        own = [p.name for p in inspect.signature(cls.__init__).parameters.values()
+               if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"]
+        return (*own, *(f.name for f in dataclasses.fields(cls.task_class)))
 
     @property
     def task(self) -> TrackingTask:

@@ -67,6 +67,7 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
+    _window = None
 
     def __init__(self, num_envs: int, task: TrackingTask | None = None,
                  params: RobotParams | dict | None = None, hub_force: str = "wheel",
