@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import pickle
 import sys
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -74,15 +73,8 @@ def test_path_episode_trajectory_equals_simulate(path, action) -> None:
 # ------------------------------------------------------------------ contract
 
 
-@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
-def test_check_env_is_silent(render_mode) -> None:
-    from gymnasium.utils.env_checker import check_env
-
-    env = gym.make(ENV_ID, render_mode=render_mode)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped)
-    env.close()
+# Gymnasium's and SB3's checkers run on every registered id (tests/test_env_contract.py)
+# and with rendering on DiffDrivePath-v1 (tests/test_env_render.py).
 
 
 def make_vector(mode: str, autoreset_mode: AutoresetMode) -> gym.vector.VectorEnv:
