@@ -167,6 +167,21 @@ class Path:
             raise ValueError(f"Path.length must be {'n' if self.closed else '(n - 1)'} * ds "
                              f"= {expected!r}, got {self.length!r}")
 
+    @classmethod
+    def built(cls, x: np.ndarray, y: np.ndarray, heading: np.ndarray, curvature: np.ndarray,
+              s: np.ndarray, ds: float, length: float, closed: bool = False) -> Path:
+        """A Path from arrays this module computed itself (float64, finite, consistent by
+        construction), without the checks of ``__init__`` (a random path per episode)."""
+        path = object.__new__(cls)
+        for name, value in (("x", x), ("y", y), ("heading", heading),
+                            ("curvature", curvature), ("s", s)):
+            value.flags.writeable = False
+            object.__setattr__(path, name, value)
+        for name, value in (("ds", float(ds)), ("length", float(length)),
+                            ("closed", bool(closed))):
+            object.__setattr__(path, name, value)
+        return path
+
     @property
     def n(self) -> int:
         """Number of samples."""
@@ -366,18 +381,23 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
     if not (is_real(min_curvature_fraction) and 0.0 <= min_curvature_fraction <= 1.0):
         raise ValueError(f"min_curvature_fraction must be in [0, 1], got "
                          f"{min_curvature_fraction!r}")
+    def uniform(lo: float, hi: float) -> float:
+        # rng.uniform(lo, hi) bit for bit (lo + (hi - lo) * next double), 3x faster
+        return lo + (hi - lo) * rng.random()
+
     knots_s, knots_k = [0.0], [0.0]
     while knots_s[-1] < length:
-        s = knots_s[-1] + rng.uniform(*straight_length)
-        k = rng.choice((-1.0, 1.0)) * rng.uniform(min_curvature_fraction, 1.0) * max_curvature
+        s = knots_s[-1] + uniform(*straight_length)
+        sign = (-1.0, 1.0)[rng.integers(0, 2)]  # rng.choice((-1.0, 1.0)), 4x faster
+        k = sign * uniform(min_curvature_fraction, 1.0) * max_curvature
         ramp = abs(k) / max_sharpness
-        arc = rng.uniform(*arc_length)
+        arc = uniform(*arc_length)
         knots_s += [s, s + ramp, s + ramp + arc, s + 2.0 * ramp + arc]
         knots_k += [0.0, k, k, 0.0]
     n_segments = math.ceil(length / ds - 1e-9)
     x, y, heading, curvature = _integrate_curvature(knots_s, knots_k, 0.0, n_segments, ds)
     s = np.arange(n_segments + 1) * ds
-    return Path(x, y, heading, curvature, s, ds, n_segments * ds)
+    return Path.built(x, y, heading, curvature, s, ds, n_segments * ds)
 
 
 def _integrate_curvature(knots_s, knots_k, heading0: float, n_segments: int, ds: float):

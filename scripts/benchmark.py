@@ -541,7 +541,6 @@ def bench_tasks(ctx: Context) -> None:
     import gymnasium as gym
 
     report = ctx.report
-    budget = 0.3 if ctx.quick else 1.0
     n = 1024
     actions = np.full((n, 2), 0.5, dtype=np.float32)
     ids = ("DiffDriveLine-v1", "DiffDrivePath-v1", "DiffDriveLineRandomized-v1")
@@ -554,10 +553,16 @@ def bench_tasks(ctx: Context) -> None:
                             **running)
         venv.reset(seed=0)
         envs[env_id] = venv
+    # Each measurement is one whole episode (400 steps, then every env restarts at once),
+    # so every task pays its share of resets: a path is drawn and packed per episode.
+    episode = 400
     rates: dict[str, list[float]] = {env_id: [] for env_id in ids}
-    for _ in range(ctx.repeats(5, 3)):  # interleaved, so load changes hit all alike
+    for _ in range(ctx.repeats(3, 2)):  # interleaved, so load changes hit all alike
         for env_id, venv in envs.items():
-            rates[env_id].append(rate_per_second(lambda v=venv: v.step(actions), n, budget))
+            start = time.perf_counter()
+            for _ in range(episode):
+                venv.step(actions)
+            rates[env_id].append(n * episode / (time.perf_counter() - start))
     medians = {env_id: statistics.median(values) for env_id, values in rates.items()}
     for env_id, venv in envs.items():
         report.value(f"{env_id}, N = 1024", medians[env_id], "env-steps/s",
