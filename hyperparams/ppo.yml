@@ -19,6 +19,15 @@ DiffDriveLine-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
+# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. Training-only reward
+# shaping through env_kwargs: a sharper tracking term (2 cm) and a softer action-rate scale
+# (0.2). Variants measured on the robustness conditions (PPO nominal mean |e| / steady RMS
+# / roughness under noise, 6 episodes; LQR 0.57 cm / 0 / 0.021 in the same check), all
+# with a first, linear action-rate penalty (sum |da| / 4) until the saturating one: gamma
+# 0.98, 5 cm, 1M steps: 0.72 cm / 0.29 cm / 0.094; the same, 3M steps: 0.94 / 0.42 /
+# 0.079; 2 cm, gamma 0.99, 1.5M: 0.53 / 0.13 / 0.146 (chatters under latency); then the
+# saturating penalty, scale 0.1: 0.83 / 0.24 / 0.011; this entry (scale 0.2): 0.54 /
+# 0.043 / 0.019; this entry with action_delay (0, 2): 0.73 / 0.16 / 0.021.
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_length: 0.02

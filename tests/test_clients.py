@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from test_vector_env import random_actions
 
 import diffdrive_gym  # noqa: F401  (registers the env ids)
 
@@ -40,14 +41,8 @@ SPIN = (1.0, -1.0)  # turns on the spot: a heading termination within a few step
 # ------------------------------------------------------------------ helpers, fixtures
 
 
-def random_actions(n_steps: int, n_envs: int, seed: int = 0) -> np.ndarray:
-    """(n_steps, n_envs, 2) float32 in [-1, 1]: even envs wander (heading terminations),
-    odd envs drive forward with noise (cross-track terminations and truncations)."""
-    rng = np.random.default_rng(seed)
-    noise = rng.uniform(-1.0, 1.0, (n_steps, n_envs, 2))
-    forward = np.clip(0.5 + 0.6 * noise, -1.0, 1.0)
-    actions = np.where((np.arange(n_envs) % 2 == 0)[None, :, None], noise, forward)
-    return actions.astype(np.float32)
+# random_actions(n_steps, n_envs): the vector-env tests' action sequences (terminations
+# of both kinds and truncations)
 
 
 def make_vector(
