@@ -5,10 +5,9 @@
         --env-values '[0.95, 1.05]' '[0.9, 1.1]' --timesteps 200000 --out runs/tune
     python scripts/tune_rllib.py --address auto --max-concurrent 8 ...   # on a cluster
 
-The second axis is any env constructor keyword (``--env-key``, values as JSON). A reward
-weight is the intended axis once the env takes its reward weights as constructor
-arguments; until then the default is the first of ``DEFAULT_ENV_AXES`` the env accepts
-(today ``motor_constant_range``: the training randomisation's width). Trials run in
+The second axis is any env constructor keyword (``--env-key``, values as JSON); the
+default is the first of ``DEFAULT_ENV_AXES`` the env accepts: the reward weight
+``track_weight`` for the diffdrive-gym tasks. Trials run in
 parallel as the cluster's CPUs allow (each trial: 1 CPU for its driver + one per env
 runner; ``--num-env-runners 0`` samples in the trial's own process: 1 CPU a trial).
 
@@ -37,7 +36,7 @@ import diffdrive_gym  # noqa: E402
 from diffdrive_gym import rllib as drl  # noqa: E402
 
 DEFAULT_ENV_AXES: tuple[tuple[str, list[Any]], ...] = (
-    ("track_weight", [0.5, 0.7, 0.9]),  # a reward weight, once the env takes it
+    ("track_weight", [0.5, 0.7, 0.9]),  # a reward weight (a task setting)
     ("motor_constant_range", [[0.95, 1.05], [0.9, 1.1]]),
 )
 METRIC = "env_runners/episode_return_mean"
