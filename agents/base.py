@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import functools
 import math
 from typing import Any
 
 import numpy as np
 
 from diffdrive_gym.envs.task import LineTask, TrackingTask
+from diffdrive_gym.envs.terms import ObservationTerm
 from diffdrive_gym.layout import check_hub_force
 from diffdrive_gym.params import RobotParams
 from diffdrive_gym.validation import positive_number
@@ -83,9 +85,19 @@ class EnvSettings:
         """s, the control period."""
         return self.task.control_dt
 
+    @functools.cached_property
+    def observation_terms(self) -> tuple[ObservationTerm, ...]:
+        """The task's observation terms (built once: ``act`` decodes with them each step)."""
+        return self.task.observation_terms()
+
+    @functools.cached_property
+    def observation_index(self) -> dict[str, int]:
+        """Observation name -> its index."""
+        return {term.name: k for k, term in enumerate(self.observation_terms)}
+
     @property
     def observation_names(self) -> tuple[str, ...]:
-        return self.task.observation_names()
+        return tuple(self.observation_index)
 
     @property
     def wheel_rate(self) -> float:
@@ -162,14 +174,14 @@ def check_observation(obs: Any, n_observations: int) -> np.ndarray:
 
 def decode(obs: Any, settings: EnvSettings) -> Measurement:
     """Undo the env's observation scaling, term by term (each term's ``decode``)."""
-    terms = settings.task.observation_terms()
+    terms = settings.observation_terms
     o = check_observation(obs, len(terms))
     values = {}
     for k, term in enumerate(terms):
         if term.decode is not None:
             values[term.name] = term.decode(o[k], term.params, settings.v_ref,
                                             settings.params.r)
-    index = {term.name: k for k, term in enumerate(terms)}
+    index = settings.observation_index
     return Measurement(
         cross_track_error=values["cross_track_error"],
         heading_error=math.atan2(o[index["sin_heading_error"]],
