@@ -30,6 +30,7 @@ from diffdrive_gym.envs.slots import (
     MEM_REFERENCE_INDEX,
     N_ERRORS,
     N_MEMORY,
+    SET_NOISE_ON,
 )
 from diffdrive_gym.envs.step import WORK_LENGTH
 from diffdrive_gym.envs.task import TrackingTask
@@ -45,8 +46,7 @@ from diffdrive_gym.layout import (
 from diffdrive_gym.params import RobotParams
 
 _POSE = slice(S_X, S_THETA + 1)
-_MOTOR_CONSTANTS = [P_K1, P_K2]
-_K_SLICE = slice(P_K1, P_K2 + 1)
+_K_SLICE = slice(P_K1, P_K2 + 1)  # the motor constants' columns
 assert P_K2 == P_K1 + 1
 
 
@@ -118,21 +118,24 @@ class RobotBatch:
         if fixed:
             raise ValueError(f"{fixed} are fixed when the env is made; settings that may "
                              f"change between episodes: {list(self.task.EPISODE_SETTINGS)}")
-        rows = range(self.n) if rows is None else [int(j) for j in np.atleast_1d(rows)]
-        updated = {}
+        rows = np.arange(self.n) if rows is None else np.atleast_1d(rows).astype(np.int64)
+        if np.any((rows < 0) | (rows >= self.n)):
+            raise ValueError(f"env indices must be in 0..{self.n - 1}, got {rows.tolist()}")
+        updated: dict[TrackingTask, TrackingTask] = {}
+        for old in {self.tasks[j] for j in rows}:  # rows share a few distinct tasks
+            task = old.replace(**changes)
+            if task_kernels(task, self.hub_force) is not self.kernels:
+                raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. "
+                                 "a weight from 0 adds a term); make a new env instead")
+            updated[old] = task
+        groups: dict[TrackingTask, list[int]] = {}  # every new task validated: now apply
         for j in rows:
-            if not 0 <= j < self.n:
-                raise ValueError(f"env index {j} out of range 0..{self.n - 1}")
-            old = self.tasks[j]
-            if old not in updated:
-                task = old.replace(**changes)
-                if task_kernels(task, self.hub_force) is not self.kernels:
-                    raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. "
-                                     "a weight from 0 adds a term); make a new env instead")
-                updated[old] = task
-            self.tasks[j] = task = updated[old]
-            self.settings[j] = task.settings_array()
-            self.q[j] = q_values(task, self.kernels.layout)
+            groups.setdefault(updated[self.tasks[j]], []).append(int(j))
+        for task, same in groups.items():
+            for j in same:
+                self.tasks[j] = task
+            self.settings[same] = task.settings_array()
+            self.q[same] = q_values(task, self.kernels.layout)
 
     def reset_row(self, j: int, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
         """Start a new episode for robot j: at rest, sampled (or given) K and pose.
@@ -153,11 +156,11 @@ class RobotBatch:
         if isinstance(delay, tuple):
             delay = int(rng.integers(delay[0], delay[1] + 1))
         self.memory[j, MEM_DELAY] = delay
-        if any(value > 0 for value in task.observation_noise.values()):
+        if self.settings[j, SET_NOISE_ON] > 0.0:
             self.noise[j] = rng.integers(0, 2**63, dtype=np.uint64)
         for name, (lo, hi) in task.param_ranges.items():
             self.params[j, PARAMETER_NAMES.index(name)] = rng.uniform(lo, hi)
-        self.params[j, _MOTOR_CONSTANTS] = options.get("motor_constants", motor_constants)
+        self.params[j, _K_SLICE] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
         self.states[j, _POSE] = options.get("initial_pose", pose)
         # a pose placed relative to the reference's start is matched from there; a given
@@ -203,7 +206,7 @@ class RobotBatch:
             "heading_error": errors[:, ERR_HEADING].copy(),
             "speed": errors[:, ERR_SPEED].copy(),
             "progress": errors[:, ERR_PROGRESS].copy(),
-            "motor_constants": self.params[rows][:, _MOTOR_CONSTANTS],
+            "motor_constants": self.params[rows, _K_SLICE].copy(),
             "termination_reason": self.status[rows].copy(),
         }
         terms = self.reward_terms[rows]

@@ -203,8 +203,17 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
             raise ValueError(f"values must be one value or a list of {self.num_envs}, "
                              f"got {len(values)}")
         if name in self.task.EPISODE_SETTINGS:
+            groups: list[tuple[Any, list[int]]] = []  # envs given equal values, together
             for j, value in enumerate(values):
-                self.set_task(rows=[j], **{name: value})
+                for given, rows in groups:
+                    if np.array_equal(np.asarray(given, dtype=object),
+                                      np.asarray(value, dtype=object)):
+                        rows.append(j)
+                        break
+                else:
+                    groups.append((value, [j]))
+            for value, rows in groups:
+                self.set_task(rows=rows, **{name: value})
             return
         if any(value is not values[0] and value != values[0] for value in values[1:]):
             raise ValueError(f"{name} is shared by the batch: pass one value")
