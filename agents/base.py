@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from diffdrive_gym.envs.path_task import CURVATURE_OBSERVATIONS
 from diffdrive_gym.envs.task import LineTask, TrackingTask
 from diffdrive_gym.envs.terms import ObservationTerm
 from diffdrive_gym.layout import check_hub_force
@@ -132,11 +133,10 @@ class Measurement:
     values: dict[str, float]
 
 
-CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = (
-    ("curvature", 0.0), ("curvature_ahead_1", 1.0), ("curvature_ahead_2", 2.0),
-    ("curvature_ahead_4", 4.0))
+CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = tuple(
+    (name, ahead) for name, _, ahead in CURVATURE_OBSERVATIONS)
 """The path task's curvature observations and how far (m of path ahead of the robot's
-foot point) each is read (``diffdrive_gym.envs.path_task.PREVIEW_DISTANCES``)."""
+foot point) each is read (``diffdrive_gym.envs.path_task.CURVATURE_OBSERVATIONS``)."""
 
 
 def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:

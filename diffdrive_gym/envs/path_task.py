@@ -71,6 +71,14 @@ def path_reference_errors(s, p, geometry, memory, errors):
 
 
 PREVIEW_DISTANCE_0, PREVIEW_DISTANCE_1, PREVIEW_DISTANCE_2 = PREVIEW_DISTANCES
+CURVATURE_OBSERVATIONS: tuple[tuple[str, int, float], ...] = (
+    ("curvature", ERR_CURVATURE, 0.0),
+    ("curvature_ahead_1", ERR_PREVIEW_0, PREVIEW_DISTANCE_0),
+    ("curvature_ahead_2", ERR_PREVIEW_1, PREVIEW_DISTANCE_1),
+    ("curvature_ahead_4", ERR_PREVIEW_2, PREVIEW_DISTANCE_2),
+)
+"""(observation name, errors slot, m ahead of the robot's foot point) of the curvature
+observations: the terms below and the agents' decoding read this one table."""
 
 PATH = references.Reference(
     "path", path_reference_errors, paths.PATH_KERNELS,
@@ -140,13 +148,10 @@ class PathTask(TrackingTask):
         unit = f"k / {self.max_curvature:g} 1/m"
         preview = tuple(
             ObservationTerm(name, curvature_reading,
-                            {"slot": slot, "scale": self.max_curvature}, f"{unit}, {where}",
+                            {"slot": slot, "scale": self.max_curvature},
+                            f"{unit}, " + (f"{ahead:g} m ahead" if ahead else "at the robot"),
                             terms.scaled)
-            for name, slot, where in (
-                ("curvature", ERR_CURVATURE, "at the robot"),
-                ("curvature_ahead_1", ERR_PREVIEW_0, f"{PREVIEW_DISTANCES[0]:g} m ahead"),
-                ("curvature_ahead_2", ERR_PREVIEW_1, f"{PREVIEW_DISTANCES[1]:g} m ahead"),
-                ("curvature_ahead_4", ERR_PREVIEW_2, f"{PREVIEW_DISTANCES[2]:g} m ahead")))
+            for name, slot, ahead in CURVATURE_OBSERVATIONS)
         return (*super().own_observation_terms(), *preview)
 
     def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
