@@ -196,6 +196,49 @@ def test_driving_at_v_ref_pays_and_parking_or_backing_up_does_not() -> None:
     assert mean_late_reward((1.0, 1.0)) < 0.5  # 3.6 m/s is too fast
 
 
+
+def test_the_reward_is_its_documented_terms_with_the_approach_and_action_rate_terms() -> None:
+    """reward = speed gate * (w_t track + w_h heading + w_a approach) * (1 - w_e effort)
+    * (1 - w_r action rate), each term as its docstring states; the approach term exists
+    only with a weight above 0."""
+    weights = dict(track_weight=0.5, track_length=0.01, heading_weight=0.3,
+                   approach_weight=0.2, approach_length=0.4, effort_weight=0.1,
+                   action_rate_weight=0.35, action_rate_scale=0.2)
+    env = LineTrackingEnv(**weights)
+    assert env.reward_names == ("speed", "track", "heading", "approach", "effort",
+                                "action_rate")
+    assert "approach" not in LineTrackingEnv().reward_names
+    env.reset(seed=3)
+    previous = np.zeros(2)
+    for action in actions_for(40, seed=3):
+        _, reward, terminated, truncated, info = env.step(action)
+        e, psi = info["cross_track_error"], info["heading_error"]
+        assert info["reward_approach"] == pytest.approx(math.exp(-abs(e) / 0.4), rel=1e-12)
+        assert info["reward_track"] == pytest.approx(math.exp(-abs(e) / 0.01), rel=1e-12)
+        rate = np.abs(action - previous).mean()
+        assert info["reward_action_rate"] == pytest.approx(1 - math.exp(-rate / 0.2),
+                                                           rel=1e-6, abs=1e-7)
+        expected = info["reward_speed"] * (
+            0.5 * info["reward_track"] + 0.3 * 0.5 * (1 + math.cos(psi))
+            + 0.2 * info["reward_approach"]) * (1 - 0.1 * info["reward_effort"]) * (
+            1 - 0.35 * info["reward_action_rate"])
+        assert reward == pytest.approx(expected, rel=1e-12)
+        assert 0.0 <= reward <= 1.0
+        previous = action.astype(np.float64)
+        if terminated or truncated:
+            break
+
+
+@pytest.mark.parametrize(("settings", "message"), [
+    (dict(approach_weight=0.1), "track_weight + heading_weight + approach_weight must be <= 1"),
+    (dict(approach_weight=-0.1), "approach_weight must be >= 0"),
+    (dict(approach_length=0.0), "approach_length"),
+])
+def test_bad_approach_settings_are_refused(settings: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message.replace("+", r"\+")):
+        LineTrackingEnv(**settings)
+
+
 # ----------------------------------------------------------------- determinism
 
 

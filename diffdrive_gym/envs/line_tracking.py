@@ -68,8 +68,9 @@ class LineTrackingEnv(DiffDriveEnv):
     ``v_max`` (24 V), ``v_ref`` (2 m/s), ``line_point`` ((0, 0) m), ``line_heading``
     (0 rad: along +x), ``motor_constant_range``, ``motor_constant_bounds``,
     ``start_offset``, ``start_heading``, ``max_cross_track``, ``max_heading_error``, the
-    reward weights ``track_weight``, ``heading_weight``, ``effort_weight``,
-    ``action_rate_weight``, and ``extra_observations`` / ``extra_rewards`` /
+    reward weights ``track_weight``, ``heading_weight``, ``approach_weight``,
+    ``effort_weight``, ``action_rate_weight`` (and the lengths ``track_length``,
+    ``approach_length``, ``action_rate_scale``), and ``extra_observations`` / ``extra_rewards`` /
     ``extra_terminations`` (more terms). Settings in ``LineTask.EPISODE_SETTINGS`` are
     attributes, settable between episodes (``set_attr`` in every vectorisation mode).
     The RK4 substeps per control step are fixed when the env is made from the model's

@@ -41,6 +41,7 @@ CURRENT_SCALE = 100.0  # A
 YAW_RATE_SCALE = 1.0  # rad/s
 INTEGRAL_SCALE = 1.0  # m s
 TRACK_LENGTH = 0.05  # m, r_track = exp(-|e| / 0.05)
+APPROACH_LENGTH = 0.5  # m, r_approach = exp(-|e| / 0.5) when approach_weight > 0
 SPEED_WIDTH = 0.25  # of v_ref, r_speed = exp(-((v - v_ref) / (0.25 v_ref))^2)
 
 NONE, NON_FINITE_NAME = "none", "non_finite_state"
@@ -120,6 +121,11 @@ class TrackingTask:
         track_weight, heading_weight: weights of the tracking and heading rewards
             (adding up to at most 1).
         track_length: m, the tracking reward's length scale, exp(-abs(e) / track_length).
+        approach_weight, approach_length: a second, wide tracking reward
+            exp(-abs(e) / approach_length) (m) with this weight (0: no term), which still
+            rises where a sharp ``track_length`` gives none, so a policy far off the
+            reference sees the way back (``track_weight + heading_weight +
+            approach_weight`` <= 1).
         effort_weight: the effort penalty's weight, in [0, 1].
         action_rate_weight: the action-rate penalty's weight, in [0, 1] (0: no term).
         action_rate_scale: the per-step action change at which that penalty is 1 - 1/e.
@@ -153,6 +159,8 @@ class TrackingTask:
     track_weight: float = 0.7
     track_length: float = TRACK_LENGTH
     heading_weight: float = 0.3
+    approach_weight: float = 0.0
+    approach_length: float = APPROACH_LENGTH
     effort_weight: float = 0.1
     action_rate_weight: float = 0.0
     action_rate_scale: float = ACTION_RATE_SCALE
@@ -169,7 +177,8 @@ class TrackingTask:
     RESET_OPTIONS: ClassVar[tuple[str, ...]] = ("motor_constants", "initial_pose")
     EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
         "motor_constant_range", "start_offset", "start_heading", "v_ref", "max_cross_track",
-        "max_heading_error", "track_weight", "track_length", "heading_weight", "effort_weight",
+        "max_heading_error", "track_weight", "track_length", "heading_weight",
+        "approach_weight", "approach_length", "effort_weight",
         "action_rate_weight", "action_rate_scale", "observation_noise", "encoder_resolution",
     )
     """Settings that may change between episodes (``set_attr``); the others are fixed
@@ -177,10 +186,10 @@ class TrackingTask:
 
     def __post_init__(self) -> None:
         for name in ("control_dt", "v_max", "v_ref", "max_cross_track", "max_heading_error",
-                     "track_length", "action_rate_scale"):
+                     "track_length", "approach_length", "action_rate_scale"):
             self._set(name, positive_number(name, getattr(self, name)))
         for name in ("start_offset", "start_heading", "track_weight", "heading_weight",
-                     "effort_weight", "action_rate_weight"):
+                     "approach_weight", "effort_weight", "action_rate_weight"):
             value = finite_number(name, getattr(self, name))
             if value < 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
@@ -188,9 +197,11 @@ class TrackingTask:
         for name in ("effort_weight", "action_rate_weight"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
-        if self.track_weight + self.heading_weight > 1.0:
-            raise ValueError("track_weight + heading_weight must be <= 1 (the reward stays in "
-                             f"[0, 1]), got {self.track_weight} + {self.heading_weight}")
+        if self.track_weight + self.heading_weight + self.approach_weight > 1.0:
+            raise ValueError(
+                "track_weight + heading_weight + approach_weight must be <= 1 (the reward "
+                f"stays in [0, 1]), got {self.track_weight} + {self.heading_weight} + "
+                f"{self.approach_weight}")
         lo, hi = _pair("motor_constant_range", self.motor_constant_range)
         self._set("motor_constant_range", (lo, hi))
         if self.motor_constant_bounds is None:
@@ -332,6 +343,9 @@ class TrackingTask:
             RewardTerm("heading", terms.heading_reward, self.heading_weight, "sum"),
             RewardTerm("effort", terms.effort_penalty, self.effort_weight, "penalty"),
         ]
+        if self.approach_weight > 0:
+            parts.insert(3, RewardTerm("approach", terms.track_reward, self.approach_weight,
+                                       "sum", {"length": self.approach_length}))
         if self.action_rate_weight > 0:
             parts.append(RewardTerm("action_rate", terms.action_rate_penalty,
                                     self.action_rate_weight, "penalty",
