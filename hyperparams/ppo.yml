@@ -20,20 +20,33 @@ DiffDriveLine-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
 # DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. Training-only reward
-# shaping through env_kwargs: a sharper tracking term (2 cm) and a softer action-rate scale
-# (0.2). Variants measured on the robustness conditions (PPO nominal mean |e| / steady RMS
-# / roughness under noise, 6 episodes; LQR 0.57 cm / 0 / 0.021 in the same check), all
-# with a first, linear action-rate penalty (sum |da| / 4) until the saturating one: gamma
-# 0.98, 5 cm, 1M steps: 0.72 cm / 0.29 cm / 0.094; the same, 3M steps: 0.94 / 0.42 /
-# 0.079; 2 cm, gamma 0.99, 1.5M: 0.53 / 0.13 / 0.146 (chatters under latency); then the
-# saturating penalty, scale 0.1: 0.83 / 0.24 / 0.011; this entry (scale 0.2): 0.54 /
-# 0.043 / 0.019; this entry with action_delay (0, 2): 0.73 / 0.16 / 0.021.
+# shaping through env_kwargs (the env's constructor arguments): a sharp 1 cm tracking term
+# for millimetre steady state, a wide approach term (0.1 at 0.5 m) so no seed settles
+# driving parallel to the line, the action-rate penalty at 0.35 with scale 0.1 (small
+# jitter costs relatively more, a quick approach no more), little effort penalty, and
+# motor constants drawn from (0.8, 1.2), the spread the robot is judged on; 2M steps with
+# a linearly decaying learning rate (a constant 1e-3 collapsed in some seeds).
+# Measured by training with this script and scoring on the robustness conditions (PPO nominal
+# mean |e| / steady RMS / roughness under noise, post case + 8 episodes; LQR 0.50 cm /
+# 4e-5 / 0.021): the previous entry (2 cm, scale 0.2, weight 0.5, K (0.9, 1.1), 1.5M,
+# constant lr): 0.49 / 0.125 / 0.019; + K (0.8, 1.2): 0.44 / 0.103 / 0.021; + weight 0.35,
+# effort 0.02, 2M, lin lr: seeds 0-3 0.42 / 0.063 / 0.023, collapsed (1.5 m off), 0.54 /
+# 0.143, 1.04 / 0.195; the same with 1 cm tracking: 0.39 / 0.071 / 0.042 (rough), 0.52 /
+# 0.081, 0.47 / 0.056, collapsed; + the approach term: seeds 0, 3 0.39 / 0.070 / 0.035,
+# 0.96 / 0.097; this entry (+ scale 0.1): seeds 0, 3 0.40 / 0.075 / 0.025, 1.19 / 0.098 /
+# 0.030. The seed decides the approach speed (0.4-1.2 cm mean |e|) more than any setting.
 DiffDriveLineRandomized-v1:
   env_kwargs:
-    track_length: 0.02
-    action_rate_scale: 0.2
+    track_weight: 0.6
+    track_length: 0.01
+    approach_weight: 0.1
+    approach_length: 0.5
+    effort_weight: 0.02
+    action_rate_weight: 0.35
+    action_rate_scale: 0.1
+    motor_constant_range: [0.8, 1.2]
   n_envs: 32
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
@@ -41,7 +54,7 @@ DiffDriveLineRandomized-v1:
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: !!float 1e-3
+  learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
