@@ -36,7 +36,10 @@ DiffDriveLine-v0:
 # 0.96 / 0.097; this entry (+ scale 0.1): seeds 0, 3 0.40 / 0.075 / 0.025, 1.19 / 0.098 /
 # 0.030; this entry with gamma 0.98: 0.43 / 0.081 / 0.024, n_epochs 10: 0.57 / 0.19 /
 # 0.036, approach 0.3 (track 0.5, heading 0.2): 0.49 / 0.14 / 0.019, action-rate weight
-# 0.25 at scale 0.05: 0.58 / 0.20 / 0.093 (seed 0 each). The seed decides the approach
+# 0.25 at scale 0.05: 0.58 / 0.20 / 0.093, track_length 1.5 cm: 0.49 / 0.135 / 0.020,
+# action_delay (0, 2): 0.67 / 0.23 / 0.030 but without the shipped policy's 0.7 cm weave
+# under one step of latency (roughness there 5e-6 against 0.03) and 0.64 cm steady RMS
+# under two (shipped: 1.31) (seed 0 each). The seed decides the approach
 # speed (0.4-1.2 cm mean |e|) more than any setting tried.
 DiffDriveLineRandomized-v1:
   env_kwargs:
