@@ -9,11 +9,12 @@ centre of mass 0.1 m ahead of the axle; K1, K2 in (0.8, 1.2); 60 s episodes. The
 classical agents (PID, LQR, pure pursuit) are designed on the nominal robot, as an
 engineer would, and PPO is the shipped policy of DiffDriveLine-v1. Each condition runs
 the post's case (K2 = 0.99, start on the line) and ``--episodes`` seeded episodes.
-Columns: mean |e|, steady-state (second half) RMS e and its maximum, terminations,
-distance along the line, effort and action roughness (mean |a_t - a_(t-1)| per motor and
-step over the second half). Writes robustness.md, robustness.json, steady_actions.png,
-latency.png and, with --gif, a GIF of PPO beside open loop in the post's case drawn by
-the env's own renderer.
+Columns: mean |e|, steady-state (second half) RMS e and its maximum, the weave (peak to
+peak e over the last 2 s: a limit cycle shows here, a slow offset does not),
+terminations, distance along the line, effort and action roughness (mean
+|a_t - a_(t-1)| per motor and step over the second half). Writes robustness.md,
+robustness.json, steady_actions.png, latency.png and, with --gif, a GIF of PPO beside
+open loop in the post's case drawn by the env's own renderer.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ AGENTS = ("open_loop", "pid", "lqr", "pure_pursuit", "ppo")
 SEED = 4242
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
 EVALUATION_RANGE = {"motor_constant_range": (0.9, 1.1)}
+WEAVE_STEPS = 40  # the last 2 s at the v1 control_dt of 0.05 s
 CONDITIONS: dict[str, dict[str, Any]] = {
     "nominal": {},
     "observation noise": {"observation_noise": LOW_COST_ROBOT["observation_noise"]},
@@ -64,10 +66,12 @@ def run(env: gym.Env, agent: Any, seed: int, options: dict | None) -> dict[str, 
 
 
 def episode_metrics(episode: dict[str, np.ndarray]) -> dict[str, float]:
+    """One episode's columns (SI units: m, fractions of v_max) from :func:`run`'s output."""
     e, a = episode["e"], episode["a"]
     half = len(e) // 2
     return {"mean_abs_cte_m": float(np.mean(np.abs(e))),
             "ss_rms_cte_m": float(np.sqrt(np.mean(e[half:] ** 2))),
+            "weave_m": float(np.ptp(e[-WEAVE_STEPS:])),
             "distance_m": float(episode["progress"][-1]),
             "effort": float(np.mean(0.5 * np.sum(a**2, axis=1))),
             "roughness": float(np.mean(np.sum(np.abs(np.diff(a[half:], axis=0)), axis=1) / 2)),
@@ -105,6 +109,7 @@ def evaluate(agent_names: tuple[str, ...], n_episodes: int, ppo_model: str | Non
 COLUMNS = [("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
            ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3g}"),
            ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3g}"),
+           ("weave, last 2 s (cm p-p)", "weave_m", 100.0, "{:.2g}"),
            ("terminations", "terminations", 1.0, "{:d}"),
            ("distance (% of v_ref T)", "distance_fraction", 100.0, "{:.1f}"),
            ("effort", "effort", 1.0, "{:.3f}"),
@@ -155,7 +160,7 @@ def plot(runs: dict, out: Path) -> list[Path]:
         for name, episodes in runs[condition].items():
             if name == "open_loop":
                 continue
-            e = episodes[1]["e"]  # the first seeded episode (offset start)
+            e = episodes[min(1, len(episodes) - 1)]["e"]  # the first seeded one, if any
             ax.plot(0.05 * np.arange(1, len(e) + 1), 100 * e, label=name)
         ax.set_title(condition)
         ax.set_xlabel("t (s)")
