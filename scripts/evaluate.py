@@ -6,6 +6,8 @@
     python scripts/evaluate.py --task path --out outputs/eval_path      # DiffDrivePath-v0
     python scripts/evaluate.py --rllib-checkpoint runs/rllib/checkpoint --out outputs/eval
                                         # + the RLlib policy (needs ray: the rllib venv)
+    python scripts/evaluate.py --task robustness --video --out outputs/robustness
+                                        # DiffDriveLine-v1 under the seven conditions
 
 Line task (``--task line``, DiffDriveLine-v0, ``evaluation_set``): the post's case
 (K2 = 0.99, starting on the line) and episodes with K1, K2 uniform in (0.9, 1.1), beyond
@@ -23,6 +25,11 @@ error on the circle; plots: every agent's path over the figure-eight (with the r
 cross-track error over time (figure-eight and circle). Both tables carry the action
 roughness: the mean over the second half of each episode of |a_t - a_{t-1}| (mean of the
 two actions, per 0.05 s step; actions in [-1, 1]).
+
+Robustness (``--task robustness``, DiffDriveLine-v1): ``scripts/robustness.py``'s table of
+every agent under nominal conditions, observation noise, one and two steps of latency, a
+heavier robot, K in (0.8, 1.2) and 60 s episodes (``--episodes`` seeded episodes, default
+8, + the post's case), its plots, and with --video its GIF of PPO beside open loop.
 """
 
 from __future__ import annotations
@@ -41,6 +48,10 @@ import numpy as np
 import diffdrive_gym
 from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
 from diffdrive_gym.cache import write_atomically
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling robustness.py
+from robustness import AGENTS as ROBUSTNESS_AGENTS  # noqa: E402
+from robustness import main as robustness_main  # noqa: E402
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -418,8 +429,9 @@ def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Pa
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", choices=("line", "path"), default="line",
-                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0")
+    parser.add_argument("--task", choices=("line", "path", "robustness"), default="line",
+                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0; robustness: "
+                             "DiffDriveLine-v1 under seven conditions (robustness.py)")
     parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES),
                         choices=[*AGENT_NAMES, *OPTIONAL_AGENTS])
     parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
@@ -434,6 +446,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--no-plots", dest="plots", action="store_false")
     parser.add_argument("--video", action="store_true")
     args = parser.parse_args(argv)
+    if args.task == "robustness":
+        unsupported = [name for name in args.agents if name not in ROBUSTNESS_AGENTS]
+        if unsupported or args.rllib_checkpoint or args.ppo_stats:
+            parser.error(f"--task robustness runs the agents {list(ROBUSTNESS_AGENTS)} "
+                         "with the PPO statistics beside --ppo-model; got "
+                         f"{unsupported or '--rllib-checkpoint / --ppo-stats'}")
+        if args.episodes is None:
+            args.episodes = 8
     if args.episodes is None:
         args.episodes = 24 if args.task == "line" else 12
     if args.episodes < 1 and args.task == "line":
@@ -456,6 +476,11 @@ def main(argv: list[str] | None = None) -> int:
                     "rllib": {"checkpoint": args.rllib_checkpoint}}
     if args.task == "path":
         return main_path(args, agent_kwargs)
+    if args.task == "robustness":
+        return robustness_main(["--agents", *args.agents, "--episodes", str(args.episodes),
+                                "--out", str(args.out),
+                                *(["--ppo-model", args.ppo_model] if args.ppo_model else []),
+                                *(["--gif"] if args.video else [])])
     episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
     table = markdown_table(summary)
     print(table)

@@ -12,6 +12,6 @@ bash scripts/setup.sh
 export OMP_NUM_THREADS=1 MPLBACKEND=Agg SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy
 python scripts/train_ppo.py --env-id DiffDriveLineRandomized-v1 --out runs/ppo "$@"
 python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
-python scripts/robustness.py --ppo-model runs/ppo/model.zip --gif --out outputs/robustness
+python scripts/evaluate.py --task robustness --ppo-model runs/ppo/model.zip --video --out outputs/robustness
 python scripts/evaluate.py --task path --out outputs/eval_path
 python scripts/reproduce_post.py --out outputs/post

@@ -48,3 +48,23 @@ def test_the_script_writes_its_table_json_and_plots(tmp_path) -> None:
     assert nominal["lqr"]["weave_m"] < 1e-6  # the LQR settles in the post's case
     for name in ("steady_actions.png", "latency.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC
+
+
+def test_evaluate_py_task_robustness_runs_the_same_table(tmp_path) -> None:
+    """``scripts/evaluate.py --task robustness`` (the issue's entry point) delegates to
+    robustness.py; agents it cannot run are refused with the allowed ones named."""
+    import subprocess
+    import sys
+
+    from tests.test_scripts_post import REPO_ROOT
+
+    done = subprocess.run([sys.executable, "scripts/evaluate.py", "--task", "robustness",
+                           "--agents", "pid", "--episodes", "0", "--out", str(tmp_path)],
+                          cwd=REPO_ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = (tmp_path / "robustness.md").read_text().splitlines()[2:]
+    assert [row.split(" | ")[1] for row in rows] == ["pid"] * len(robustness.CONDITIONS)
+    refused = subprocess.run([sys.executable, "scripts/evaluate.py", "--task", "robustness",
+                              "--agents", "rllib"], cwd=REPO_ROOT, capture_output=True,
+                             text=True, timeout=300)
+    assert refused.returncode == 2 and "--task robustness runs the agents" in refused.stderr
