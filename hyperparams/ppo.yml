@@ -39,7 +39,11 @@ DiffDriveLine-v0:
 # 0.25 at scale 0.05: 0.58 / 0.20 / 0.093, track_length 1.5 cm: 0.49 / 0.135 / 0.020,
 # action_delay (0, 2): 0.67 / 0.23 / 0.030 but without the shipped policy's 0.7 cm weave
 # under one step of latency (roughness there 5e-6 against 0.03) and 0.64 cm steady RMS
-# under two (shipped: 1.31) (seed 0 each). The seed decides the approach
+# under two (shipped: 1.31) (seed 0 each); action_delay (0, 2) with 3M steps: seed 0
+# 0.77 / 0.108 / 0.022 (0.12 cm steady RMS at one and two steps of latency, no weave),
+# seed 1 0.66 / 0.080 / 0.013 (one step 0.089 cm, no weave; two 0.60 cm), seed 0 with
+# 4M 0.67 / 0.23 / 0.009: steadier under latency and noise, but slower onto the line
+# than LQR (0.50) in every condition, so not shipped. The seed decides the approach
 # speed (0.4-1.2 cm mean |e|) more than any setting tried.
 DiffDriveLineRandomized-v1:
   env_kwargs:
