@@ -42,7 +42,8 @@ DiffDriveLine-v0:
 # under two (shipped: 1.31) (seed 0 each); action_delay (0, 2) with 3M steps: seed 0
 # 0.77 / 0.108 / 0.022 (0.12 cm steady RMS at one and two steps of latency, no weave),
 # seed 1 0.66 / 0.080 / 0.013 (one step 0.089 cm, no weave; two 0.60 cm), seed 0 with
-# 4M 0.67 / 0.23 / 0.009: steadier under latency and noise, but slower onto the line
+# 4M 0.67 / 0.23 / 0.009, seeds 0, 1 with action-rate weight 0.25: 0.73 / 0.23 / 0.022,
+# 0.81 / 0.24 / 0.022: steadier under latency and noise, but slower onto the line
 # than LQR (0.50) in every condition, so not shipped. The seed decides the approach
 # speed (0.4-1.2 cm mean |e|) more than any setting tried.
 DiffDriveLineRandomized-v1:
