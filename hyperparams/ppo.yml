@@ -44,7 +44,9 @@ DiffDriveLine-v0:
 # seed 1 0.66 / 0.080 / 0.013 (one step 0.089 cm, no weave; two 0.60 cm), seed 0 with
 # 4M 0.67 / 0.23 / 0.009, seeds 0, 1 with action-rate weight 0.25: 0.73 / 0.23 / 0.022,
 # 0.81 / 0.24 / 0.022: steadier under latency and noise, but slower onto the line
-# than LQR (0.50) in every condition, so not shipped. The seed decides the approach
+# than LQR (0.50) in every condition, so not shipped. This entry with [128, 128]
+# networks, seeds 0, 1: 0.47 / 0.073 / 0.023, 0.47 / 0.18 / 0.023, weaving under latency
+# as this one does. The seed decides the approach
 # speed (0.4-1.2 cm mean |e|) more than any setting tried.
 DiffDriveLineRandomized-v1:
   env_kwargs:
