@@ -341,11 +341,11 @@ class TrackingTask:
             RewardTerm("track", terms.track_reward, self.track_weight, "sum",
                        {"length": self.track_length}),
             RewardTerm("heading", terms.heading_reward, self.heading_weight, "sum"),
-            RewardTerm("effort", terms.effort_penalty, self.effort_weight, "penalty"),
         ]
         if self.approach_weight > 0:
-            parts.insert(3, RewardTerm("approach", terms.track_reward, self.approach_weight,
-                                       "sum", {"length": self.approach_length}))
+            parts.append(RewardTerm("approach", terms.track_reward, self.approach_weight,
+                                    "sum", {"length": self.approach_length}))
+        parts.append(RewardTerm("effort", terms.effort_penalty, self.effort_weight, "penalty"))
         if self.action_rate_weight > 0:
             parts.append(RewardTerm("action_rate", terms.action_rate_penalty,
                                     self.action_rate_weight, "penalty",
