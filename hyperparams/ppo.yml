@@ -33,8 +33,9 @@ DiffDriveLine-v0:
 # effort 0.02, 2M, lin lr: seeds 0-3 0.42 / 0.063 / 0.023, collapsed (1.5 m off), 0.54 /
 # 0.143, 1.04 / 0.195; the same with 1 cm tracking: 0.39 / 0.071 / 0.042 (rough), 0.52 /
 # 0.081, 0.47 / 0.056, collapsed; + the approach term: seeds 0, 3 0.39 / 0.070 / 0.035,
-# 0.96 / 0.097; this entry (+ scale 0.1): seeds 0, 3 0.40 / 0.075 / 0.025, 1.19 / 0.098 /
-# 0.030; this entry with gamma 0.98: 0.43 / 0.081 / 0.024, n_epochs 10: 0.57 / 0.19 /
+# 0.96 / 0.097; this entry (+ scale 0.1): seeds 0-3 0.40 / 0.075 / 0.025, 0.49 / 0.085 /
+# 0.021, 0.42 / 0.063 / 0.029, 1.19 / 0.098 / 0.030 (each seed meets the per-condition
+# targets; seeds 0-2 weave under one step of latency, seed 3 does not); this entry with gamma 0.98: 0.43 / 0.081 / 0.024, n_epochs 10: 0.57 / 0.19 /
 # 0.036, approach 0.3 (track 0.5, heading 0.2): 0.49 / 0.14 / 0.019, action-rate weight
 # 0.25 at scale 0.05: 0.58 / 0.20 / 0.093, track_length 1.5 cm: 0.49 / 0.135 / 0.020,
 # action_delay (0, 2): 0.67 / 0.23 / 0.030 but without the shipped policy's 0.7 cm weave
