@@ -88,6 +88,16 @@ def save_atomically(save: Callable[[Path], Any], path: str | Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
+    """Save a matplotlib figure atomically (its format from the suffix) and close it."""
+    path = Path(path)
+    save_atomically(lambda tmp: fig.savefig(tmp, dpi=dpi, format=path.suffix[1:]), path)
+    import matplotlib.pyplot as plt  # only the scripts that plot need matplotlib
+
+    plt.close(fig)
+    return path
+
+
 def write_checksummed(path: str | Path, payload: bytes) -> None:
     """Atomically write the header line (checksum of ``payload``) and ``payload``."""
     header = HEADER_PREFIX + hashlib.sha256(payload).hexdigest().encode() + b"\n"

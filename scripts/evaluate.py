@@ -47,7 +47,7 @@ import numpy as np
 
 import diffdrive_gym
 from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
-from diffdrive_gym.cache import write_atomically
+from diffdrive_gym.cache import save_figure, write_atomically
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling robustness.py
 from robustness import AGENTS as ROBUSTNESS_AGENTS  # noqa: E402
@@ -215,8 +215,7 @@ def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]
     ax_zoom.set_xlabel("x (m)")
     paths.append(out / "paths_post_case.png")
     fig.tight_layout()
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, paths[-1])
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for name, runs in episodes.items():
@@ -232,8 +231,7 @@ def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]
         ax.legend()
     paths.append(out / "cross_track_error.png")
     fig.tight_layout()
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, paths[-1])
 
     fig, ax = plt.subplots(figsize=(8, 4))
     names = list(summary)
@@ -251,8 +249,7 @@ def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]
     ax.grid(alpha=0.3, axis="y")
     paths.append(out / "summary.png")
     fig.tight_layout()
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, paths[-1])
     return paths
 
 
@@ -382,8 +379,7 @@ def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
     ax.legend(loc="upper right", fontsize=8)
     written.append(out / "paths_figure_eight.png")
     fig.tight_layout()
-    fig.savefig(written[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, written[-1])
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, k in zip(axes, (eight, circle), strict=True):
@@ -397,8 +393,7 @@ def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
         ax.legend(fontsize=8)
     written.append(out / "path_cross_track_error.png")
     fig.tight_layout()
-    fig.savefig(written[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, written[-1])
     return written
 
 

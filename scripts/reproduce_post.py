@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from diffdrive_gym import RobotParams, Trajectory, simulate
+from diffdrive_gym.cache import save_figure
 from diffdrive_gym.layout import HUB_FORCE_LAWS
 
 DRIFT_TIME = 10.0
@@ -166,8 +167,7 @@ def plot_experiment(runs, experiment: Experiment, out: Path, plt) -> Path:
                  ha="center", fontsize="small")
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     path = out / f"{experiment.name}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 
@@ -197,8 +197,7 @@ def plot_drift(runs, out: Path, plt) -> Path:
     ax_y.grid(True, alpha=0.3)
     fig.tight_layout()
     path = out / "drift_k2_0.99.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 

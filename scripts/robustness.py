@@ -30,7 +30,7 @@ import numpy as np
 
 import diffdrive_gym  # noqa: F401
 from agents import make_agent
-from diffdrive_gym.cache import save_atomically, write_atomically
+from diffdrive_gym.cache import save_atomically, save_figure, write_atomically
 from diffdrive_gym.envs.task import LOW_COST_ROBOT
 
 ENV_ID = "DiffDriveLine-v1"
@@ -150,9 +150,7 @@ def plot(runs: dict, out: Path) -> list[Path]:
     axes[0].set_ylabel("action (fraction of 24 V)")
     axes[0].legend()
     fig.tight_layout()
-    written.append(out / "steady_actions.png")
-    save_atomically(lambda p: fig.savefig(p, dpi=110, format="png"), written[-1])
-    plt.close(fig)
+    written.append(save_figure(fig, out / "steady_actions.png"))
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
     for ax, condition in zip(axes, ("nominal", "latency 1 step", "latency 2 steps"),
@@ -169,9 +167,7 @@ def plot(runs: dict, out: Path) -> list[Path]:
     axes[0].set_ylabel("cross-track error (cm), symlog")
     axes[0].legend()
     fig.tight_layout()
-    written.append(out / "latency.png")
-    save_atomically(lambda p: fig.savefig(p, dpi=110, format="png"), written[-1])
-    plt.close(fig)
+    written.append(save_figure(fig, out / "latency.png"))
     return written
 
 

@@ -214,3 +214,25 @@ def test_editing_any_input_of_the_generated_module_changes_its_cache_file(edit, 
     assert after["env"] != before["env"], f"editing {name} kept the env's module"
     if name in ("codegen.py", "model.py", "layout.py", "core.py"):
         assert after["core"] != before["core"], f"editing {name} kept the core module"
+
+
+def test_save_figure_writes_whole_files_or_none(tmp_path: Path) -> None:
+    """A figure is written under its final name only when complete, in the suffix's
+    format; a figure that fails to render leaves neither the file nor a temporary."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from diffdrive_gym.cache import save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    assert save_figure(fig, tmp_path / "line.png") == tmp_path / "line.png"
+    assert (tmp_path / "line.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not plt.fignum_exists(fig.number)  # closed
+    broken, ax = plt.subplots()
+    ax.set_title("$\\notacommand$")  # mathtext fails when the figure is drawn
+    with pytest.raises(ValueError):
+        save_figure(broken, tmp_path / "broken.png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["line.png"]
