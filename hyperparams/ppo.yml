@@ -49,6 +49,25 @@ DiffDriveLine-v0:
 # networks, seeds 0, 1: 0.47 / 0.073 / 0.023, 0.47 / 0.18 / 0.023, weaving under latency
 # as this one does. The seed decides the approach
 # speed (0.4-1.2 cm mean |e|) more than any setting tried.
+# Later runs (seed 0 unless stated; the same columns): a line-of-sight heading term in
+# place of the heading term, (1 + cos(psi + atan(e / L))) / 2 at weight 0.3, which pays
+# for pointing at the line as pure pursuit does: L 0.4 m 0.45 / 0.137 / 0.061, L 0.2 m
+# 0.45 / 0.143 / 0.099; track_length 0.3 cm: 0.44 / 0.061 / 0.029. The training noise
+# sets a memoryless policy's trade-off between precision and riding the noise: half the
+# low-cost robot's noise on every quantity 0.32 / 0.027 / 0.051 (2.4x LQR's roughness
+# under the full noise), 0.7x 0.37 / 0.026 / 0.035; half the noise with action-rate
+# weight 0.5, seeds 0-3: 0.37 / 0.044 / 0.030, 0.47 / 0.055 / 0.032, 0.45 / 0.062 /
+# 0.033, 0.57 / 0.089 / 0.030 (seed 0 beats LQR's mean |e| in five conditions, 60 s
+# included, and weaves less under one step of latency, 0.38 cm p-p; seeds 1 and 2 miss
+# the 1.5x noise-roughness target and all but seed 0 approach more slowly than this
+# entry's seed 0), with 3M steps 0.62 / 0.21 / 0.013, with delay (0, 2) 0.65 / 0.17 /
+# 0.042 (two steps of latency: 0.84 cm mean |e| against LQR's 0.49); only the
+# cross-track noise halved: 0.52 / 0.133 / 0.027. An observation history (SB3's
+# VecFrameStack, 3 frames, which the C / ONNX export does not support; scored by a
+# stacking copy of the PPO agent): 0.66 / 0.127 / 0.016 (rides the noise more quietly than
+# LQR, weaves 0.12 cm p-p under one step of latency) but slower onto the line; with delay
+# (0, 2) 0.74 / 0.149 / 0.050 (two steps of latency 0.97 cm; rough even nominally,
+# 0.05). None replaces this entry.
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_weight: 0.6
