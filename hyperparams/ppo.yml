@@ -19,16 +19,24 @@ DiffDriveLine-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
-# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. Training-only reward
-# shaping through env_kwargs (the env's constructor arguments): a sharp 1 cm tracking term
-# for millimetre steady state, a wide approach term (0.1 at 0.5 m) so no seed settles
-# driving parallel to the line, the action-rate penalty at 0.35 with scale 0.1 (small
-# jitter costs relatively more, a quick approach no more), little effort penalty, and
-# motor constants drawn from (0.8, 1.2), the spread the robot is judged on; 2M steps with
-# a linearly decaying learning rate (a constant 1e-3 collapsed in some seeds).
+# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. Training-only settings
+# through env_kwargs (the env's constructor arguments): a sharp 1 cm tracking term for
+# millimetre steady state, a wide approach term (0.1 at 0.5 m) so no seed settles driving
+# parallel to the line, the action-rate penalty at 0.5 with scale 0.1 (small jitter costs
+# relatively more, a quick approach no more), little effort penalty, motor constants drawn
+# from (0.8, 1.2), the spread the robot is judged on, 0-2 steps of latency (the registered
+# variant's 0-1 left a limit cycle under one step) and half the low-cost robot's sensor
+# noise (the full noise left a millimetre offset nominally); 3M steps with a linearly
+# decaying learning rate (a constant 1e-3 collapsed in some seeds).
 # Measured by training with this script and scoring on the robustness conditions (PPO nominal
 # mean |e| / steady RMS / roughness under noise, post case + 8 episodes; LQR 0.50 cm /
-# 4e-5 / 0.021): the previous entry (2 cm, scale 0.2, weight 0.5, K (0.9, 1.1), 1.5M,
+# 4e-5 / 0.021): this entry, seeds 0-2: 0.43 / 0.040 / 0.014 (shipped: no weave under one
+# step of latency, 0.047 cm steady RMS there; two steps 0.88 cm mean |e|), 0.67 / 0.144 /
+# 0.018, 0.66 / 0.076 / 0.019 (the seed decides the approach; seed 1 misses the 0.1 cm
+# nominal target); the same with action-rate weight 0.35: 0.49 / 0.060 / 0.022. Earlier
+# entries and variants, in the order they were tried (each "this entry" below is the
+# previous shipped entry: 0.35 weight, full noise, 0-1 steps of latency, 2M steps):
+# the first entry (2 cm, scale 0.2, weight 0.5, K (0.9, 1.1), 1.5M,
 # constant lr): 0.49 / 0.125 / 0.019; + K (0.8, 1.2): 0.44 / 0.103 / 0.021; + weight 0.35,
 # effort 0.02, 2M, lin lr: seeds 0-3 0.42 / 0.063 / 0.023, collapsed (1.5 m off), 0.54 /
 # 0.143, 1.04 / 0.195; the same with 1 cm tracking: 0.39 / 0.071 / 0.042 (rough), 0.52 /
@@ -67,7 +75,7 @@ DiffDriveLine-v0:
 # stacking copy of the PPO agent): 0.66 / 0.127 / 0.016 (rides the noise more quietly than
 # LQR, weaves 0.12 cm p-p under one step of latency) but slower onto the line; with delay
 # (0, 2) 0.74 / 0.149 / 0.050 (two steps of latency 0.97 cm; rough even nominally,
-# 0.05). None replaces this entry.
+# 0.05). None replaced that entry; its delay (0, 2) and half-noise runs led to this one.
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_weight: 0.6
@@ -75,11 +83,17 @@ DiffDriveLineRandomized-v1:
     approach_weight: 0.1
     approach_length: 0.5
     effort_weight: 0.02
-    action_rate_weight: 0.35
+    action_rate_weight: 0.5
     action_rate_scale: 0.1
     motor_constant_range: [0.8, 1.2]
+    action_delay: [0, 2]
+    observation_noise:
+      cross_track_error: 0.005
+      heading_error: 0.00435
+      wheel_rates: 0.065
+      currents: 0.5
   n_envs: 32
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
