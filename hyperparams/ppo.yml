@@ -35,7 +35,8 @@ DiffDriveLine-v0:
 # 0.018, 0.66 / 0.076 / 0.019 (the seed decides the approach; seed 1 misses the 0.1 cm
 # nominal target); the same with action-rate weight 0.35: 0.49 / 0.060 / 0.022; with
 # delay (0, 3): 0.82 / 0.140 / 0.027 (two steps of latency without a weave, 0.95 cm mean
-# |e|: slower onto the line); delay (1, 2): 0.71 / 0.235 / 0.030. Earlier
+# |e|: slower onto the line); delay (1, 2): 0.71 / 0.235 / 0.030; log_std_init -0.5:
+# 0.64 / 0.202 / 0.026; gamma 0.995: 0.48 / 0.080 / 0.021. Earlier
 # entries and variants, in the order they were tried (each "this entry" below is the
 # previous shipped entry: 0.35 weight, full noise, 0-1 steps of latency, 2M steps):
 # the first entry (2 cm, scale 0.2, weight 0.5, K (0.9, 1.1), 1.5M,
