@@ -362,11 +362,13 @@ def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
     # The shipped policy was trained on the "wheel" law; under "seed" (wheel-speed time
     # constants of 0.5 s and 1.4 s instead of 0.03 s) it weaves off the line, a loop that
     # amplifies the float32 rounding differences between C and torch (<= 4e-7 per action)
-    # from 2e-9 m at 1 s to 5e-7 m at 2 s and more later; so the PPO column is compared
-    # over the first second (where the two laws' trajectories are centimetres apart) and
-    # the LQR column, designed for the law, checks the export exactly.
+    # from 2e-9 m at 1 s to 5e-7 m at 2 s, 4e-6 m at 4 s and a millimetre at 6 s; so the
+    # PPO column is compared tightly over the first second (where the two laws'
+    # trajectories are centimetres apart) and loosely over 4 s, and the LQR column,
+    # designed for the law, checks the export exactly.
     python = python_episode("ppo", "seed", may_end=True)
     assert np.abs(rows[:2, 1] - python[:2]).max() <= 1e-6
+    assert np.abs(rows[:5, 1] - python[:5]).max() <= 1e-4
 
 
 def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
