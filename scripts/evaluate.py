@@ -51,6 +51,7 @@ from diffdrive_gym.cache import save_figure, write_atomically
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling robustness.py
 from robustness import AGENTS as ROBUSTNESS_AGENTS  # noqa: E402
+from robustness import EPISODES as ROBUSTNESS_EPISODES  # noqa: E402
 from robustness import main as robustness_main  # noqa: E402
 
 EVALUATION_SEED = 2026
@@ -448,7 +449,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                          "with the PPO statistics beside --ppo-model; got "
                          f"{unsupported or '--rllib-checkpoint / --ppo-stats'}")
         if args.episodes is None:
-            args.episodes = 8
+            args.episodes = ROBUSTNESS_EPISODES
     if args.episodes is None:
         args.episodes = 24 if args.task == "line" else 12
     if args.episodes < 1 and args.task == "line":

@@ -39,6 +39,7 @@ SEED = 4242
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
 EVALUATION_RANGE = {"motor_constant_range": (0.9, 1.1)}
 WEAVE_STEPS = 40  # the last 2 s at the v1 control_dt of 0.05 s
+EPISODES = 8  # seeded episodes per condition and agent by default (+ the post's case)
 CONDITIONS: dict[str, dict[str, Any]] = {
     "nominal": {},
     "observation noise": {"observation_noise": LOW_COST_ROBOT["observation_noise"]},
@@ -203,7 +204,7 @@ def write_gif(out: Path, ppo_model: str | None = None, seconds: float = 12.0,
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS)
-    parser.add_argument("--episodes", type=int, default=8, help="seeded episodes per "
+    parser.add_argument("--episodes", type=int, default=EPISODES, help="seeded episodes per "
                         "condition and agent (+ the post's case)")
     parser.add_argument("--out", type=Path, default=Path("outputs/robustness"))
     parser.add_argument("--ppo-model", default=None,

@@ -196,7 +196,6 @@ def test_driving_at_v_ref_pays_and_parking_or_backing_up_does_not() -> None:
     assert mean_late_reward((1.0, 1.0)) < 0.5  # 3.6 m/s is too fast
 
 
-
 def test_the_reward_is_its_documented_terms_with_the_approach_and_action_rate_terms() -> None:
     """reward = speed gate * (w_t track + w_h heading + w_a approach) * (1 - w_e effort)
     * (1 - w_r action rate), each term as its docstring states; the approach term exists
