@@ -58,9 +58,10 @@ def export(
         weights = load_policy_weights(policy, stats)
     except ValueError as error:
         raise ValueError(f"--policy: {error}") from None
-    if weights.n_obs != 12:
-        raise ValueError(f"--policy: the policy takes {weights.n_obs} observations; the line "
-                         "task (example.c, the C encoder) has 12")
+    if weights.n_env_obs != 12:
+        raise ValueError(f"--policy: the policy takes {weights.n_env_obs} observations "
+                         f"(besides {2 * weights.command_history} command-history inputs); "
+                         "the line task (example.c, the C encoder) has 12")
     texts = {
         "diffdrive_model.h": model_header(hub_force),
         "diffdrive_controllers.h": controllers_header(weights, hub_force),

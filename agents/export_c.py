@@ -12,7 +12,10 @@
   integrators in a ``diffdrive_lqr_state`` struct;
 - the PPO policy (:class:`agents.policy_weights.PolicyWeights`): VecNormalize's mean,
   scale and clip, the MLP's weights and the action clip baked in as ``static const``
-  arrays, evaluated with plain loops and no allocation by ``diffdrive_ppo_act``.
+  arrays, evaluated with plain loops and no allocation by ``diffdrive_ppo_act``; the
+  policy's own last commands, if it was trained with a command history
+  (:mod:`diffdrive_gym.command_history`), in a ``diffdrive_ppo_state`` struct that
+  ``diffdrive_ppo_step`` appends to the observation and updates.
 
 Every number is printed so that it round-trips exactly (17 significant digits for
 doubles, the shortest round-tripping form for float32 weights).
@@ -72,6 +75,56 @@ def _activation_c(layer: Layer, variable: str) -> str:
     if layer.activation == "identity":
         return variable
     raise ValueError(f"unsupported activation {layer.activation!r}")
+
+
+_PPO_STATE_TEMPLATE = """
+/* The policy's memory of its own commands (diffdrive_gym/command_history.py): its input
+ * is the env's observation (DIFFDRIVE_PPO_N_ENV_OBS) followed by the
+ * DIFFDRIVE_PPO_COMMAND_HISTORY commands before the last one, newest first (the
+ * observation's previous_action holds the last one). Run the robot with
+ * diffdrive_ppo_reset at the start of each episode and diffdrive_ppo_step every step;
+ * with no history diffdrive_ppo_step is diffdrive_ppo_act. */
+#define DIFFDRIVE_PPO_COMMAND_HISTORY {history}
+#define DIFFDRIVE_PPO_N_ENV_OBS (DIFFDRIVE_PPO_N_OBS - 2 * DIFFDRIVE_PPO_COMMAND_HISTORY)
+
+typedef struct {{
+    float commands[DIFFDRIVE_PPO_COMMAND_HISTORY + 1][2];  /* newest first, in [-1, 1] */
+}} diffdrive_ppo_state;
+
+DIFFDRIVE_API void diffdrive_ppo_reset(diffdrive_ppo_state *state);
+DIFFDRIVE_API void diffdrive_ppo_step(diffdrive_ppo_state *state,
+                                      const float obs[DIFFDRIVE_PPO_N_ENV_OBS],
+                                      float action[2]);
+
+/* Forget the previous episode's commands. */
+DIFFDRIVE_API void diffdrive_ppo_reset(diffdrive_ppo_state *state)
+{{
+    int k;
+    for (k = 0; k <= DIFFDRIVE_PPO_COMMAND_HISTORY; ++k)
+        state->commands[k][0] = state->commands[k][1] = 0.0f;
+}}
+
+/* action (2) in [-1, 1] for the env's observation obs and the commands in state; then
+ * remembers the action. */
+DIFFDRIVE_API void diffdrive_ppo_step(diffdrive_ppo_state *state,
+                                      const float obs[DIFFDRIVE_PPO_N_ENV_OBS],
+                                      float action[2])
+{{
+    float input[DIFFDRIVE_PPO_N_OBS];
+    int i, k;
+    for (i = 0; i < DIFFDRIVE_PPO_N_ENV_OBS; ++i) input[i] = obs[i];
+    for (k = 1; k <= DIFFDRIVE_PPO_COMMAND_HISTORY; ++k) {{
+        input[DIFFDRIVE_PPO_N_ENV_OBS + 2 * (k - 1)] = state->commands[k][0];
+        input[DIFFDRIVE_PPO_N_ENV_OBS + 2 * (k - 1) + 1] = state->commands[k][1];
+    }}
+    diffdrive_ppo_act(input, action);
+    for (k = DIFFDRIVE_PPO_COMMAND_HISTORY; k > 0; --k) {{
+        state->commands[k][0] = state->commands[k - 1][0];
+        state->commands[k][1] = state->commands[k - 1][1];
+    }}
+    state->commands[0][0] = action[0];
+    state->commands[0][1] = action[1];
+}}"""
 
 
 def ppo_source(policy: PolicyWeights) -> str:
@@ -145,7 +198,8 @@ def ppo_source(policy: PolicyWeights) -> str:
             "        float a = " + ("tanhf((float)y[i]);" if policy.squash else "(float)y[i];"),
             "        action[i] = a < -1.0f ? -1.0f : (a > 1.0f ? 1.0f : a);",
             "    }",
-            "}"]
+            "}",
+            _PPO_STATE_TEMPLATE.format(history=policy.command_history)]
     return "\n".join(out)
 
 
@@ -237,7 +291,8 @@ _HEADER_TOP = """\
  * <math.h> (-lm); no allocation. Contents:
  *   diffdrive_line_observation(...)   the observation of DiffDriveLine-v0 from measurements
  *   diffdrive_lqr_reset / _act        the LQR agent (hub_force = "{hub_force}" design)
- *   diffdrive_ppo_act(obs, action)    the PPO policy {source}
+ *   diffdrive_ppo_reset / _step       the PPO policy {source}, with its command history
+ *   diffdrive_ppo_act(input, action)  its network alone (input: obs, then the history)
  * Actions are the two motor voltages as fractions of DIFFDRIVE_LINE_V_MAX, in [-1, 1].
  * Functions are static inline unless DIFFDRIVE_API is defined before the include.
  */

@@ -2,7 +2,7 @@
 
 The file reproduces one ``DiffDriveLine-v0`` episode of 20 s (400 steps) from the post's
 case (K1 = 1, K2 = 0.99, start on the line at rest, heading along it) twice, once with
-``diffdrive_ppo_act`` and once with the LQR, and prints the cross-track error every second.
+``diffdrive_ppo_step`` and once with the LQR, and prints the cross-track error every second.
 Its line-task code is the env's step (``diffdrive_gym/envs/kernels.py``: action clip,
 RK4 substeps from ``diffdrive_stable_substeps`` over the task's motor-constant corners,
 tracking errors, the clipped cross-track integral, the observation), so the printed
@@ -154,8 +154,7 @@ typedef void (*controller)(void *memory, const float obs[DIFFDRIVE_N_OBS], float
 
 static void ppo_controller(void *memory, const float obs[DIFFDRIVE_N_OBS], float action[2])
 {{
-    (void)memory;  /* the policy is memoryless */
-    diffdrive_ppo_act(obs, action);
+    diffdrive_ppo_step((diffdrive_ppo_state *)memory, obs, action);
 }}
 
 static void lqr_controller(void *memory, const float obs[DIFFDRIVE_N_OBS], float action[2])
@@ -186,10 +185,12 @@ int main(void)
 {{
     enum {{ N_ROWS = EXAMPLE_STEPS / EXAMPLE_PRINT_EVERY + 1 }};
     double ppo[N_ROWS], lqr[N_ROWS];
+    diffdrive_ppo_state ppo_memory;
     diffdrive_lqr_state lqr_memory;
     int k, n_substeps;
+    diffdrive_ppo_reset(&ppo_memory);
     diffdrive_lqr_reset(&lqr_memory);
-    n_substeps = run_episode(ppo_controller, NULL, ppo);
+    n_substeps = run_episode(ppo_controller, &ppo_memory, ppo);
     if (n_substeps < 1 || run_episode(lqr_controller, &lqr_memory, lqr) < 1) {{
         fprintf(stderr, "no stable RK4 substep count for these parameters\n");
         return 1;

@@ -4,14 +4,18 @@ The graph is built node by node with ``onnx.helper`` from
 :class:`agents.policy_weights.PolicyWeights` (no torch exporter, no onnxscript): it is the
 deterministic actor with the observation normalisation and the action clip folded in,
 
-    obs float32 (batch, n_obs)
+    obs float32 (batch, n_obs) [, older_actions float32 (batch, 2 L) -> Concat]
       -> Cast double -> Sub mean -> Mul scale -> Clip +-clip_obs -> Cast float   (VecNormalize)
       -> [Gemm W_k, b_k -> activation] per hidden layer                          (float32)
       -> Gemm W_a, b_a [-> Tanh if squashed] -> Clip [-1, 1]
       -> action float32 (batch, 2)
 
 exactly the arithmetic of :class:`agents.ppo.PPOAgent` (normalisation in double, like its
-numpy code). ``onnx.checker.check_model(full_check=True)`` validates opset and shapes.
+numpy code). A policy trained with a command history of length L
+(:mod:`diffdrive_gym.command_history`) has a second input, ``older_actions``: the caller's
+last L commands before the previous one, newest first, (motor 1, motor 2) each, zeros at
+an episode's start. ``onnx.checker.check_model(full_check=True)`` validates opset and
+shapes.
 """
 
 from __future__ import annotations
@@ -29,12 +33,14 @@ if TYPE_CHECKING:
 OPSET = 17
 """ONNX opset of the exported graph (onnxruntime >= 1.13 runs it)."""
 INPUT_NAME = "obs"
+HISTORY_INPUT_NAME = "older_actions"
 OUTPUT_NAME = "action"
 
 
 def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
-    """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_obs), output
-    ``action`` float32 (batch, n_actions); checked with ``onnx.checker`` (full check)."""
+    """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_env_obs)
+    (and ``older_actions`` float32 (batch, 2 L) for a command history of length L),
+    output ``action`` float32 (batch, n_actions); checked with ``onnx.checker``."""
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -45,6 +51,14 @@ def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
         return name
 
     x = INPUT_NAME
+    inputs = [helper.make_tensor_value_info(INPUT_NAME, TensorProto.FLOAT,
+                                            ["batch", policy.n_env_obs])]
+    if policy.command_history:
+        inputs.append(helper.make_tensor_value_info(
+            HISTORY_INPUT_NAME, TensorProto.FLOAT, ["batch", 2 * policy.command_history]))
+        nodes.append(helper.make_node("Concat", [INPUT_NAME, HISTORY_INPUT_NAME],
+                                      ["policy_input"], axis=1))
+        x = "policy_input"
     if policy.normalize:
         mean = constant("obs_mean", policy.obs_mean.astype(np.float64))
         scale = constant("obs_scale", policy.obs_scale.astype(np.float64))
@@ -80,7 +94,7 @@ def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
 
     graph = helper.make_graph(
         nodes, "ppo_actor",
-        [helper.make_tensor_value_info(INPUT_NAME, TensorProto.FLOAT, ["batch", policy.n_obs])],
+        inputs,
         [helper.make_tensor_value_info(OUTPUT_NAME, TensorProto.FLOAT,
                                        ["batch", policy.n_actions])],
         initializers,

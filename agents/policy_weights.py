@@ -59,6 +59,9 @@ class PolicyWeights:
         action: the action layer (identity activation), n_out = n_actions.
         squash: tanh on the action (SB3's squash_output, used with gSDE).
         source: the model file the weights came from.
+        command_history: L, the policy's own commands it takes after the env's
+            observation (:mod:`diffdrive_gym.command_history`; 0: none), so the env's
+            observation has ``n_obs - 2 L`` components.
     """
 
     obs_mean: np.ndarray
@@ -69,11 +72,17 @@ class PolicyWeights:
     action: Layer
     squash: bool
     source: str
+    command_history: int = 0
 
     @property
     def n_obs(self) -> int:
-        """Length of the observation vector."""
+        """Length of the policy's input: the observation, then 2 L command-history values."""
         return int(self.obs_mean.shape[0])
+
+    @property
+    def n_env_obs(self) -> int:
+        """Length of the env's observation, ``n_obs - 2 * command_history``."""
+        return self.n_obs - 2 * self.command_history
 
     @property
     def n_actions(self) -> int:
@@ -160,8 +169,10 @@ def load_policy_weights(
     """The deterministic actor of an SB3 PPO file and its VecNormalize statistics.
 
     model_path: an SB3 PPO ``model.zip``; stats_path: its pickled ``VecNormalize``
-    (default :func:`default_stats_path`). ValueError if either is missing or not what it
-    should be, or if the policy is not a plain MLP actor-critic with a Box action.
+    (default :func:`default_stats_path`). The command-history length comes from the
+    training metadata beside the model (``agents.ppo.read_command_history``). ValueError
+    if either file is missing or not what it should be, or if the policy is not a plain
+    MLP actor-critic with a Box action.
     """
     import gymnasium as gym
     import torch.nn as nn
@@ -230,5 +241,12 @@ def load_policy_weights(
         raise ValueError(f"policy {str(path)!r}: first layer takes {first_in} inputs, not {n_obs}")
     for array in (mean, scale):
         array.setflags(write=False)
+    from agents.ppo import read_command_history
+
+    history = read_command_history(path)
+    if n_obs <= 2 * history:
+        raise ValueError(f"policy {str(path)!r} takes {n_obs} inputs, too few for a command "
+                         f"history of {history}")
     return PolicyWeights(mean, np.asarray(scale, dtype=np.float64), clip, normalize,
-                         tuple(hidden), action, bool(policy.squash_output), str(path))
+                         tuple(hidden), action, bool(policy.squash_output), str(path),
+                         history)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent, check_observation
+from diffdrive_gym.command_history import CommandBuffer, check_length
 
 POLICY_DIR = "policies"
 MODEL_FILE = "ppo_diffdrive.zip"
@@ -66,15 +67,39 @@ def metadata_path(model_path: str | os.PathLike) -> Path:
     return Path(model_path).with_suffix(".json")
 
 
+def command_history_length(env: Any) -> int:
+    """L of the :class:`diffdrive_gym.sb3.CommandHistory` in an SB3 wrapper chain, else 0."""
+    from diffdrive_gym.sb3 import CommandHistory
+
+    candidate = env
+    while candidate is not None:
+        if isinstance(candidate, CommandHistory):
+            return candidate.length
+        candidate = getattr(candidate, "venv", None)
+    return 0
+
+
 def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
-    """What a policy trained on ``env`` must find again in the env it runs in."""
+    """What a policy trained on ``env`` must find again in the env it runs in, and the
+    length of the command history it takes beside the observation (0: none)."""
     from agents.base import unwrap_env
 
     inner = unwrap_env(env)
     return {"env_id": env_id, "task": type(inner.task).__name__,
             "observation_names": list(inner.observation_names),
             "v_ref": inner.task.v_ref, "v_max": inner.task.v_max,
-            "control_dt": inner.task.control_dt}
+            "control_dt": inner.task.control_dt,
+            "command_history": command_history_length(env)}
+
+
+def read_command_history(model_path: str | os.PathLike) -> int:
+    """The command-history length L recorded beside a model (``metadata_path``; 0 if the
+    file or the key is missing: policies trained before the key existed have none)."""
+    path = metadata_path(model_path)
+    if not path.is_file():
+        return 0
+    value = json.loads(path.read_text()).get("command_history", 0)
+    return 0 if value == 0 else check_length(f"command_history in {path}", value)
 
 
 class PPOAgent(Agent):
@@ -92,7 +117,10 @@ class PPOAgent(Agent):
 
     The task, observation layout, v_ref, v_max and control_dt the policy was trained on
     are read from the JSON beside the model (``metadata_path``); an env that differs is
-    refused with a ValueError.
+    refused with a ValueError. A policy trained with a command history of length L
+    (``command_history`` there; :mod:`diffdrive_gym.command_history`) is given the
+    observation followed by the agent's own last L commands before the previous one,
+    which :meth:`reset` forgets.
     """
 
     name = "ppo"
@@ -117,6 +145,9 @@ class PPOAgent(Agent):
             if not path.is_file():
                 raise ValueError(f"{name} {str(path)!r} is not a file")
         self.model = PPO.load(model_path, device="cpu")
+        self.command_history = read_command_history(model_path)
+        self._commands = (CommandBuffer(1, self.command_history)
+                          if self.command_history else None)
         self._check_trained_on(model_path)
         with open(stats_path, "rb") as handle:
             normalizer = pickle.load(handle)
@@ -128,9 +159,13 @@ class PPOAgent(Agent):
 
     def _check_trained_on(self, model_path: Path) -> None:
         shape = self.model.observation_space.shape
-        if shape != (self.n_observations,):
-            raise ValueError(f"the policy takes observations of shape {shape}, the env gives "
-                             f"({self.n_observations},): it was trained on another task")
+        expected = self.n_observations + 2 * self.command_history
+        if shape != (expected,):
+            history = (f" plus {2 * self.command_history} command-history inputs"
+                       if self.command_history else "")
+            raise ValueError(f"the policy takes inputs of shape {shape}, the env gives "
+                             f"({self.n_observations},){history}: it was trained on "
+                             "another task")
         path = metadata_path(model_path)
         if not path.is_file():
             return
@@ -147,7 +182,9 @@ class PPOAgent(Agent):
                 + "; this env has " + ", ".join(f"{k}={here[k]!r}" for k in differ))
 
     def reset(self) -> None:
-        """The policy is memoryless: nothing to reset."""
+        """Forget the command history (nothing to do for a memoryless policy)."""
+        if self._commands is not None:
+            self._commands.clear()
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """VecNormalize's observation transform, float32."""
@@ -159,5 +196,10 @@ class PPOAgent(Agent):
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic action for one observation: float32 (2,) in [-1, 1]."""
         check_observation(obs, self.n_observations)
-        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        if self._commands is None:
+            action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+            return np.asarray(action, dtype=np.float32)
+        policy_input = self._commands.extend(obs)[0]
+        action, _ = self.model.predict(self.normalize(policy_input), deterministic=True)
+        self._commands.push(action)
         return np.asarray(action, dtype=np.float32)

@@ -10,6 +10,10 @@ limits. ``VecMonitor`` and ``VecNormalize`` work on top.
 >>> from diffdrive_gym.sb3 import DiffDriveVecEnv
 >>> venv = DiffDriveVecEnv(num_envs=64)                       # DiffDriveLine-v0
 >>> venv = DiffDriveVecEnv(64, env_id="DiffDriveLine-v0", v_ref=1.5)   # doctest: +SKIP
+
+:class:`CommandHistory` appends the policy's own recent commands to the observations
+(:mod:`diffdrive_gym.command_history`), for any SB3 ``VecEnv`` (RL Zoo's
+``vec_env_wrapper``).
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvIndices,
     VecEnvObs,
     VecEnvStepReturn,
+    VecEnvWrapper,
 )
 
+from diffdrive_gym.command_history import CommandBuffer, check_length
 from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
 from diffdrive_gym.registration import ENV_ID
 
@@ -127,3 +133,65 @@ class DiffDriveVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         frames = self.venv.render()
         return list(frames) if frames is not None else [None] * self.num_envs
+
+
+class CommandHistory(VecEnvWrapper):
+    """Each observation followed by the last ``length`` commands before the previous one.
+
+    The policy input of :mod:`diffdrive_gym.command_history`: obs (n_obs,) then
+    a_{t-2}, ..., a_{t-1-length} (newest first, clipped to [-1, 1]), zeros at the start
+    of every episode (after ``reset``, an autoreset, or ``env_method("reset")``); the
+    ``terminal_observation`` of an ending episode carries that episode's commands.
+    ``env_method`` returns what the wrapped env returns, as for every SB3 wrapper.
+    Observation space: the wrapped Box with ``2 * length`` components in [-1, 1]
+    appended. Put it under ``VecNormalize`` (RL Zoo's ``vec_env_wrapper`` does).
+
+    Args:
+        venv: an SB3 ``VecEnv`` with a flat Box observation and a (2,) action.
+        length: L, 1 to ``command_history.MAX_LENGTH``.
+    """
+
+    def __init__(self, venv: VecEnv, length: int = 3) -> None:
+        length = check_length("length", length)
+        space = venv.observation_space
+        if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
+            raise ValueError(f"CommandHistory needs a flat Box observation, got {space}")
+        if venv.action_space.shape != (2,):
+            raise ValueError(f"CommandHistory needs a (2,) action, got {venv.action_space}")
+        ones = np.ones(2 * length, dtype=np.float32)
+        observation_space = gym.spaces.Box(
+            np.concatenate([space.low.astype(np.float32), -ones]),
+            np.concatenate([space.high.astype(np.float32), ones]), dtype=np.float32)
+        super().__init__(venv, observation_space=observation_space)
+        self.length = length
+        self._buffer = CommandBuffer(venv.num_envs, length)
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> VecEnvObs:
+        obs = self.venv.reset()
+        self._buffer.clear()
+        return self._buffer.extend(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, reward, dones, infos = self.venv.step_wait()
+        self._buffer.push(self._actions)
+        older = self._buffer.older()
+        for j in np.flatnonzero(dones):
+            if "terminal_observation" in infos[j]:
+                infos[j]["terminal_observation"] = np.concatenate(
+                    [np.asarray(infos[j]["terminal_observation"], dtype=np.float32),
+                     older[j]])
+        self._buffer.clear(np.asarray(dones, dtype=bool))
+        return self._buffer.extend(obs), reward, dones, infos
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        result = self.venv.env_method(method_name, *method_args, indices=indices,
+                                      **method_kwargs)
+        if method_name == "reset":  # those episodes start again: forget their commands
+            self._buffer.clear(list(self._get_indices(indices)))
+        return result

@@ -11,15 +11,19 @@ policy), model.json (what it was trained on: the agent refuses another env), bes
 file is written to a temporary name and renamed, so an interrupted run never leaves a
 half-written model. Hyperparameters come from hyperparams/ppo.yml (RL Zoo format;
 ``env_kwargs`` are passed to the training and evaluation envs, e.g. reward weights, and
-``learning_rate`` / ``clip_range`` may be ``lin_<initial>``, a linear decay to 0).
+``learning_rate`` / ``clip_range`` may be ``lin_<initial>``, a linear decay to 0;
+``vec_env_wrapper``, as in RL Zoo, wraps the env under VecNormalize, e.g.
+``{diffdrive_gym.sb3.CommandHistory: {length: 3}}``).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +31,7 @@ import torch
 import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
 import diffdrive_gym
 from agents.ppo import metadata_path, training_metadata
@@ -80,11 +84,46 @@ class FixedSetEvalCallback(EvalCallback):
         return super()._on_step()
 
 
+WrapperSpec = tuple[type, dict[str, Any]]
+
+
+def vec_env_wrappers(value: Any) -> list[WrapperSpec]:
+    """RL Zoo's ``vec_env_wrapper`` value as (class, kwargs) pairs, outermost last: a
+    "module.Class" string, a {"module.Class": kwargs} mapping, or a list of these."""
+    if value is None:
+        return []
+    items = value if isinstance(value, list) else [value]
+    wrappers: list[WrapperSpec] = []
+    for item in items:
+        if isinstance(item, str):
+            name, kwargs = item, {}
+        elif isinstance(item, dict) and len(item) == 1:
+            ((name, kwargs),) = item.items()
+            kwargs = dict(kwargs or {})
+        else:
+            raise ValueError("vec_env_wrapper must be 'module.Class', {'module.Class': "
+                             f"{{kwargs}}}} or a list of these, got {item!r}")
+        module, _, attribute = str(name).rpartition(".")
+        try:
+            cls = getattr(importlib.import_module(module), attribute) if module else None
+        except ImportError:
+            cls = None
+        if not (isinstance(cls, type) and issubclass(cls, VecEnv)):
+            raise ValueError(f"vec_env_wrapper {name!r} is not an importable SB3 VecEnv "
+                             "wrapper class ('module.Class')")
+        wrappers.append((cls, kwargs))
+    return wrappers
+
+
 def make_env(env_id: str, n_envs: int, normalize: dict | bool, training: bool,
-             seed: int, env_kwargs: dict | None = None) -> VecNormalize:
+             seed: int, env_kwargs: dict | None = None,
+             wrappers: Sequence[WrapperSpec] = ()) -> VecNormalize:
     """The batched SB3 env (``env_kwargs``: the env's constructor arguments, such as
-    reward weights), monitored and wrapped in VecNormalize."""
+    reward weights), monitored, wrapped in ``wrappers`` (:func:`vec_env_wrappers`) and
+    in VecNormalize."""
     venv = VecMonitor(DiffDriveVecEnv(n_envs, env_id=env_id, **(env_kwargs or {})))
+    for cls, kwargs in wrappers:
+        venv = cls(venv, **kwargs)
     venv.seed(seed)
     options = normalize if isinstance(normalize, dict) else {}
     if not normalize:
@@ -103,14 +142,15 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     normalize = hyperparams.pop("normalize", False)
     policy = hyperparams.pop("policy")
     env_kwargs = dict(hyperparams.pop("env_kwargs", None) or {})
+    wrappers = vec_env_wrappers(hyperparams.pop("vec_env_wrapper", None))
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     env = make_env(args.env_id, n_envs, normalize, training=True, seed=args.seed,
-                   env_kwargs=env_kwargs)
+                   env_kwargs=env_kwargs, wrappers=wrappers)
     eval_env = make_env(args.env_id, args.eval_episodes, normalize, training=False,
-                        seed=EVAL_SEED, env_kwargs=env_kwargs)
+                        seed=EVAL_SEED, env_kwargs=env_kwargs, wrappers=wrappers)
     model = PPO(policy, env, seed=args.seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **hyperparams)
     eval_every = max(1, args.eval_every // n_envs)

@@ -8,6 +8,7 @@ the tests (it never skips them).
 from __future__ import annotations
 
 import ctypes
+import json
 import shutil
 import subprocess
 import sys
@@ -413,6 +414,81 @@ def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
         assert np.abs(c_actions - expected).max() <= 1e-5, activation
         assert np.abs(onnx_actions - expected).max() <= 1e-5, activation
         assert np.abs(weights.act(observations) - expected).max() <= 1e-5
+
+
+PPO_EPISODE = """\
+void shim_ppo_episode(const float *obs, int n, float *actions)
+{
+    diffdrive_ppo_state state;
+    int j;
+    diffdrive_ppo_reset(&state);
+    for (j = 0; j < n; ++j)
+        diffdrive_ppo_step(&state, obs + DIFFDRIVE_PPO_N_ENV_OBS * j, actions + 2 * j);
+}
+"""
+
+
+def test_policy_with_a_command_history_in_c_and_onnx(tmp_path):
+    """A policy trained with a command history of 3 (metadata beside the model): the C
+    controller's diffdrive_ppo_step and the ONNX model's two inputs act as PPOAgent does
+    over a closed-loop episode, the history included."""
+    import onnxruntime as ort
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.export_c import ppo_source
+    from agents.ppo import PPOAgent, metadata_path, training_metadata
+    from diffdrive_gym.command_history import CommandBuffer
+    from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(8)
+    venv = VecNormalize(CommandHistory(DiffDriveVecEnv(1, env_id=SHIPPED_ENV_ID), 3))
+    venv.obs_rms.mean = rng.normal(0.0, 0.3, 18)
+    venv.obs_rms.var = rng.uniform(0.01, 1.0, 18)
+    model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": [16, 16]}, seed=0)
+    with torch.no_grad():  # SB3 initialises the action layer near zero: make it act
+        model.policy.action_net.weight.normal_(0.0, 0.5)
+    model.save(tmp_path / "model.zip")
+    venv.save(tmp_path / "vecnormalize.pkl")
+    metadata_path(tmp_path / "model.zip").write_text(
+        json.dumps(training_metadata(venv, SHIPPED_ENV_ID)))
+    weights = load_policy_weights(tmp_path / "model.zip")
+    assert (weights.command_history, weights.n_obs, weights.n_env_obs) == (3, 18, 12)
+
+    env = gym.make(SHIPPED_ENV_ID)
+    agent = PPOAgent(env, model_path=tmp_path / "model.zip")
+    obs, _ = env.reset(seed=3)
+    agent.reset()
+    observations, expected = [], []
+    for _ in range(200):
+        observations.append(obs)
+        expected.append(agent.act(obs))
+        obs, *_ = env.step(expected[-1])
+    observations, expected = np.array(observations, np.float32), np.array(expected)
+    assert np.abs(np.diff(expected, axis=0)).max() > 0.01  # the history inputs vary
+
+    (tmp_path / "ppo.c").write_text("#define DIFFDRIVE_API\n#include <math.h>\n"
+                                    + ppo_source(weights) + "\n" + PPO_EPISODE)
+    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
+                    "-lm"], cwd=tmp_path, check=True, capture_output=True)
+    ppo = ctypes.CDLL(str(tmp_path / "libppo.so"))
+    ppo.shim_ppo_episode.argtypes = [F32, ctypes.c_int, F32]
+    c_actions = np.empty_like(expected)
+    ppo.shim_ppo_episode(observations, len(observations), c_actions)
+    assert np.abs(c_actions - expected).max() <= 1e-5
+
+    buffer, older = CommandBuffer(1, 3), []
+    for action in expected:  # what the caller feeds the ONNX model: its own commands
+        older.append(buffer.older()[0])
+        buffer.push(action[None])
+    session = ort.InferenceSession(policy_onnx(weights).SerializeToString(),
+                                   providers=["CPUExecutionProvider"])
+    assert [i.name for i in session.get_inputs()] == ["obs", "older_actions"]
+    (onnx_actions,) = session.run(["action"], {"obs": observations,
+                                               "older_actions": np.array(older)})
+    assert np.abs(onnx_actions - expected).max() <= 1e-5
 
 
 # ------------------------------------------------------------------------------ bad input
