@@ -195,11 +195,16 @@ class PPOAgent(Agent):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic action for one observation: float32 (2,) in [-1, 1]."""
-        check_observation(obs, self.n_observations)
-        if self._commands is None:
-            action, _ = self.model.predict(self.normalize(obs), deterministic=True)
-            return np.asarray(action, dtype=np.float32)
-        policy_input = self._commands.extend(obs)[0]
-        action, _ = self.model.predict(self.normalize(policy_input), deterministic=True)
-        self._commands.push(action)
+        action, _ = self.model.predict(self.normalize(self.policy_input(obs)),
+                                       deterministic=True)
+        if self._commands is not None:
+            self._commands.push(action)
         return np.asarray(action, dtype=np.float32)
+
+    def policy_input(self, obs: np.ndarray) -> np.ndarray:
+        """What the network is given for ``obs`` now: the observation, then the command
+        history (if the policy has one), float32 (n_observations + 2 L,)."""
+        obs = check_observation(obs, self.n_observations)
+        if self._commands is None:
+            return obs.astype(np.float32)
+        return self._commands.extend(obs)[0]

@@ -713,6 +713,7 @@ def bench_export(ctx: Context) -> None:
     import torch
 
     from agents import make_agent
+    from agents.ppo import SHIPPED_ENV_ID
 
     torch.set_num_threads(1)
     report = ctx.report
@@ -751,20 +752,23 @@ def bench_export(ctx: Context) -> None:
         report.ratio("1.5 / (C cost / numba cost)", 1.5 * c_rate, numba_rate,
                      baseline="target: C RK4 within 1.5x of the numba core", target=1.0)
 
-        env = gym.make(diffdrive_gym.ENV_ID)
-        agent = make_agent("ppo")
+        env = gym.make(SHIPPED_ENV_ID)
+        agent = make_agent("ppo", env=env)  # the policy export.py exported
         obs, _ = env.reset(seed=0)
-        rows = []
+        agent.reset()
+        rows = []  # the network's inputs: observation, then command history (if any)
         for _ in range(400):
-            rows.append(obs)
+            rows.append(agent.policy_input(obs))
             obs, _, terminated, truncated, _ = env.step(agent.act(obs))
             if terminated or truncated:
                 obs, _ = env.reset()
+                agent.reset()
         observations = np.ascontiguousarray(np.tile(np.array(rows), (25, 1)), dtype=np.float32)
         one = np.ascontiguousarray(observations[0])
+        one_obs = np.ascontiguousarray(obs)
         actions = np.empty((len(observations), 2), dtype=np.float32)
         repeats = ctx.repeats(2001, 501)
-        python_act = median_seconds(lambda: agent.act(one), repeats, warmup=True)
+        python_act = median_seconds(lambda: agent.act(one_obs), repeats, warmup=True)
         c_batch = median_seconds(
             lambda: lib.bench_ppo_batch(observations, len(observations), actions),
             ctx.repeats(21, 5), warmup=True) / len(observations)
@@ -775,10 +779,18 @@ def bench_export(ctx: Context) -> None:
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         session = ort.InferenceSession(str(directory / "ppo_policy.onnx"), options,
                                        providers=["CPUExecutionProvider"])
-        feed = {"obs": one[None]}
+        n_obs = len(one_obs)
+
+        def onnx_feed(inputs: np.ndarray) -> dict[str, np.ndarray]:
+            feed = {"obs": np.ascontiguousarray(inputs[:, :n_obs])}
+            if inputs.shape[1] > n_obs:  # the command history, the model's second input
+                feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs:])
+            return feed
+
+        feed, batch_feed = onnx_feed(one[None]), onnx_feed(observations)
         onnx_single = median_seconds(lambda: session.run(["action"], feed), repeats,
                                      warmup=True)
-        onnx_batch = median_seconds(lambda: session.run(["action"], {"obs": observations}),
+        onnx_batch = median_seconds(lambda: session.run(["action"], batch_feed),
                                     ctx.repeats(21, 5), warmup=True) / len(observations)
     report.value('make_agent("ppo").act', python_act, "s", "torch, one observation")
     report.value("C diffdrive_ppo_act", c_batch, "s", "per call, 10,000 calls in C")

@@ -177,6 +177,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "best_mean_eval_reward": float(callbacks[0].best_mean_reward),
         "config": str(args.config), "torch_threads": args.threads,
         "env_kwargs": env_kwargs,
+        "vec_env_wrapper": [{f"{cls.__module__}.{cls.__qualname__}": kwargs}
+                            for cls, kwargs in wrappers],
     }
     write_atomically(out / "train_summary.json", json.dumps(summary, indent=2) + "\n")
     return summary

@@ -221,19 +221,26 @@ def measured_observation(lib, state: np.ndarray, params: np.ndarray, info: dict,
     return obs
 
 
-def real_observations(n_envs: int = 25, n_steps: int = 400, seed: int = 0) -> np.ndarray:
-    """(n_envs * n_steps, 12) observations of PPO-driven episodes (with exploration noise)."""
+def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0) -> np.ndarray:
+    """(n_envs * n_steps, n_obs) inputs of the shipped policy in PPO-driven episodes (with
+    exploration noise): the observations, then the command history (if it has one) of
+    what was commanded."""
+    from diffdrive_gym.command_history import CommandBuffer
     from diffdrive_gym.envs import LineTrackingVectorEnv
 
     weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
     venv = LineTrackingVectorEnv(n_envs)
     obs, _ = venv.reset(seed=seed)
+    buffer = CommandBuffer(n_envs, weights.command_history or 1)
     rng = np.random.default_rng(seed)
     rows = []
     for _ in range(n_steps):
-        rows.append(obs.copy())
-        actions = weights.act(obs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
-        obs, *_ = venv.step(np.clip(actions, -1, 1).astype(np.float32))
+        inputs = buffer.extend(obs) if weights.command_history else obs.copy()
+        rows.append(inputs)
+        actions = weights.act(inputs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
+        actions = np.clip(actions, -1, 1).astype(np.float32)
+        buffer.push(actions)
+        obs, *_ = venv.step(actions)
     venv.close()
     return np.ascontiguousarray(np.concatenate(rows), dtype=np.float32)
 
@@ -263,19 +270,26 @@ def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
 
 
 def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported):
+    """The shipped policy's network (its inputs: observation, then command history) in C
+    and ONNX against PPOAgent's own normalisation and SB3 policy call."""
     import onnxruntime as ort
     import torch
 
     torch.set_num_threads(1)
-    observations = real_observations()
-    assert observations.shape == (10_000, 12)
+    inputs = real_inputs()
     agent = make_agent("ppo", env=gym.make(SHIPPED_ENV_ID))  # what export.py exports
-    expected = np.array([agent.act(o) for o in observations])
-    c_actions = np.empty((len(observations), 2), dtype=np.float32)
-    lib.shim_ppo_batch(observations, len(observations), c_actions)
+    n_older = 2 * agent.command_history
+    assert inputs.shape == (10_000, 12 + n_older)
+    expected = np.clip(agent.model.predict(agent.normalize(inputs), deterministic=True)[0],
+                       -1, 1)
+    c_actions = np.empty((len(inputs), 2), dtype=np.float32)
+    lib.shim_ppo_batch(inputs, len(inputs), c_actions)
     session = ort.InferenceSession(str(exported / "ppo_policy.onnx"),
                                    providers=["CPUExecutionProvider"])
-    (onnx_actions,) = session.run(["action"], {"obs": observations})
+    feed = {"obs": np.ascontiguousarray(inputs[:, :12])}
+    if n_older:
+        feed["older_actions"] = np.ascontiguousarray(inputs[:, 12:])
+    (onnx_actions,) = session.run(["action"], feed)
     assert onnx_actions.dtype == np.float32 and onnx_actions.shape == (10_000, 2)
     assert np.abs(c_actions - expected).max() <= 1e-5
     assert np.abs(onnx_actions - expected).max() <= 1e-5
@@ -285,8 +299,10 @@ def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported
     model = onnx.load(str(exported / "ppo_policy.onnx"))
     onnx.checker.check_model(model, full_check=True)
     assert [op.version for op in model.opset_import] == [17]
-    inputs, outputs = session.get_inputs()[0], session.get_outputs()[0]
-    assert (inputs.name, inputs.type, inputs.shape[1]) == ("obs", "tensor(float)", 12)
+    names = [(i.name, i.type, i.shape[1]) for i in session.get_inputs()]
+    assert names == [("obs", "tensor(float)", 12)] + (
+        [("older_actions", "tensor(float)", n_older)] if n_older else [])
+    outputs = session.get_outputs()[0]
     assert (outputs.name, outputs.type, outputs.shape[1]) == ("action", "tensor(float)", 2)
 
 
