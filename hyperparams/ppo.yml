@@ -19,21 +19,39 @@ DiffDriveLine-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
-# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. Training-only settings
-# through env_kwargs (the env's constructor arguments): a sharp 1 cm tracking term for
+# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. The policy is given its
+# own last three commands before the previous one beside the observation (vec_env_wrapper:
+# diffdrive_gym.sb3.CommandHistory, applied under VecNormalize by this script and by RL
+# Zoo; PPOAgent and the C and ONNX exports keep the same history): under latency the
+# commands still in flight decide what the robot does next, and the same entry without it
+# wove 1.2 cm peak to peak under two steps. Training-only settings through env_kwargs (the
+# env's constructor arguments): a sharp 1 cm tracking term for
 # millimetre steady state, a wide approach term (0.1 at 0.5 m) so no seed settles driving
 # parallel to the line, the action-rate penalty at 0.5 with scale 0.1 (small jitter costs
 # relatively more, a quick approach no more), little effort penalty, motor constants drawn
 # from (0.8, 1.2), the spread the robot is judged on, 0-2 steps of latency (the registered
 # variant's 0-1 left a limit cycle under one step) and half the low-cost robot's sensor
-# noise (the full noise left a millimetre offset nominally); 3M steps with a linearly
+# noise (the full noise left a millimetre offset nominally); 4M steps with a linearly
 # decaying learning rate (a constant 1e-3 collapsed in some seeds).
 # Measured by training with this script and scoring on the robustness conditions (PPO nominal
 # mean |e| / steady RMS / roughness under noise, post case + 8 episodes; LQR 0.50 cm /
-# 4e-5 / 0.021): this entry, seeds 0-2: 0.43 / 0.040 / 0.014 (shipped: no weave under one
-# step of latency, 0.047 cm steady RMS there; two steps 0.88 cm mean |e|), 0.67 / 0.144 /
-# 0.018, 0.66 / 0.076 / 0.019 (the seed decides the approach; seed 1 misses the 0.1 cm
-# nominal target); the same with action-rate weight 0.35: 0.49 / 0.060 / 0.022; with
+# 4e-5 / 0.021): this entry, seeds 0-2: 0.50 / 0.030 / 0.015 (shipped: no weave under one
+# or two steps of latency, 0.031 cm steady RMS and 0.55 cm mean |e| at two, LQR 0.49),
+# 0.67 / 0.063 / 0.014, 2.10 / 0.107 / 0.019 (seed 2 turns onto the line slowly and weaves
+# 2.2 cm p-p under two steps: the seed still decides the approach); with 3M steps, seeds
+# 0-2: 0.52 / 0.057 / 0.020, 0.67 / 0.077 / 0.021, 0.64 / 0.160 / 0.020 (none weaves under
+# two steps); a history of two commands (3M): 0.70 / 0.122 / 0.025; approach 0.2 with
+# track 0.5 (3M): 0.53 / 0.107 / 0.018; heading 0.1 with approach 0.3, seeds 0-2: 0.50 /
+# 0.058 / 0.015, 0.64 / 0.060 / 0.014, 1.52 / 0.036 / 0.019. A CAPS-style spatial
+# smoothness loss on the policy's mean instead of the history (lambda E||mu(s) - mu(s +
+# N(0, 0.1^2))|| on the normalised observation, 3M steps, no history): lambda 0.5 1.63 /
+# 0.324 / 0.0064, 2.0 17 cm (never settles); on the mean clipped to [-1, 1], 0.05 0.70 /
+# 0.151 / 0.0085 and 0.15 0.89 / 0.284 / 0.0076, both still weaving 1.0-1.2 cm p-p under
+# two steps: a smoother policy is a slower one, and it does not stop the weave.
+# Before the history, the same entry with 3M steps and no vec_env_wrapper, seeds 0-2:
+# 0.43 / 0.040 / 0.014 (the previous shipped policy: no weave under one step of latency,
+# 0.047 cm steady RMS there; two steps 0.88 cm mean |e|, 1.2 cm p-p), 0.67 / 0.144 /
+# 0.018, 0.66 / 0.076 / 0.019; the same with action-rate weight 0.35: 0.49 / 0.060 / 0.022; with
 # delay (0, 3): 0.82 / 0.140 / 0.027 (two steps of latency without a weave, 0.95 cm mean
 # |e|: slower onto the line); delay (1, 2): 0.71 / 0.235 / 0.030; log_std_init -0.5:
 # 0.64 / 0.202 / 0.026; gamma 0.995: 0.48 / 0.080 / 0.021. Earlier
@@ -95,8 +113,11 @@ DiffDriveLineRandomized-v1:
       heading_error: 0.00435
       wheel_rates: 0.065
       currents: 0.5
+  vec_env_wrapper:
+    - diffdrive_gym.sb3.CommandHistory:
+        length: 3
   n_envs: 32
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 4e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256

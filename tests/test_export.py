@@ -193,7 +193,8 @@ def test_headers_are_header_only_c99(exported, tmp_path):
         (tmp_path / f"{name}.c").write_text(
             f'#include "diffdrive_model.h"\n#include "diffdrive_controllers.h"\n'
             f'int {name}(void);\nint {name}(void) {{ float o[DIFFDRIVE_N_OBS] = {{0}}, a[2];'
-            f' diffdrive_ppo_act(o, a); return (int)a[0]; }}\n')
+            f' diffdrive_ppo_state s; diffdrive_ppo_reset(&s); diffdrive_ppo_step(&s, o, a);'
+            f' return (int)a[0]; }}\n')
     (tmp_path / "main.c").write_text("int a(void);\nint b(void);\n"
                                      "int main(void) { return a() + b(); }\n")
     subprocess.run([compiler(), *CFLAGS, "-pedantic", f"-I{exported}", "a.c", "b.c", "main.c",
@@ -377,12 +378,13 @@ def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
     assert "hub_force seed" in output
     assert np.abs(rows[:, 2] - python_episode("lqr", "seed")).max() <= 1e-6
     # The shipped policy was trained on the "wheel" law; under "seed" (wheel-speed time
-    # constants of 0.5 s and 1.4 s instead of 0.03 s) it weaves off the line, a loop that
-    # amplifies the float32 rounding differences between C and torch (<= 4e-7 per action)
-    # from 2e-9 m at 1 s to 5e-7 m at 2 s, 4e-6 m at 4 s and a millimetre at 6 s; so the
-    # PPO column is compared tightly over the first second (where the two laws'
-    # trajectories are centimetres apart) and loosely over 4 s, and the LQR column,
-    # designed for the law, checks the export exactly.
+    # constants of 0.5 s and 1.4 s instead of 0.03 s) its closed loop amplifies the float32
+    # rounding differences between C and torch (<= 4e-7 per action): with the current
+    # policy 1.4e-8 m at 1 s, 1e-7 m at 3 s, 1.3e-6 m over the 20 s; the previous one,
+    # which wove off the line under this law, reached a millimetre by 6 s. So the PPO
+    # column is compared tightly over the first second (where the two laws' trajectories
+    # are centimetres apart) and loosely over 4 s, and the LQR column, designed for the
+    # law, checks the export exactly.
     python = python_episode("ppo", "seed", may_end=True)
     assert np.abs(rows[:2, 1] - python[:2]).max() <= 1e-6
     assert np.abs(rows[:5, 1] - python[:5]).max() <= 1e-4

@@ -237,10 +237,15 @@ def test_shipped_v1_policy_is_smooth_and_tolerates_latency() -> None:
     """Issue targets on three seeded episodes (the post's case and two random starts), so
     a retrained policy that chatters or falls apart under 50 ms of latency cannot land:
     nominal roughness <= 0.01 per step and mean steady RMS <= 0.1 cm; one step of delay:
-    mean steady RMS <= 0.5 cm; 95 % of v_ref x 20 s driven."""
+    mean steady RMS <= 0.5 cm; two steps (100 ms): no limit cycle, steady RMS <= 0.1 cm
+    and roughness <= 0.01 (the memoryless policy before the command history wove 1.2 cm
+    peak to peak there); 95 % of v_ref x 20 s driven."""
     nominal = np.array([shipped_v1_episode({}, seed) for seed in range(3)])
     delayed = np.array([shipped_v1_episode({"action_delay": 1}, seed) for seed in range(3)])
+    delayed_2 = np.array([shipped_v1_episode({"action_delay": 2}, seed) for seed in range(3)])
     assert nominal[:, 0].max() <= 0.01
     assert nominal[:, 1].mean() <= 0.001
     assert delayed[:, 1].mean() <= 0.005
-    assert nominal[:, 2].min() >= 0.95 * 40.0 and delayed[:, 2].min() >= 0.95 * 40.0
+    assert delayed_2[:, 1].max() <= 0.001 and delayed_2[:, 0].max() <= 0.01
+    for run in (nominal, delayed, delayed_2):
+        assert run[:, 2].min() >= 0.95 * 40.0
