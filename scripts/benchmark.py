@@ -13,7 +13,7 @@ Sections (run all, or pick with ``--only NAME``; ``--list`` shows them):
 - ``export``: the exported C99 and ONNX (``scripts/export.py``): ``diffdrive_rk4`` compiled
   with ``cc -O2`` against the numba core's ``rk4_advance`` (N = 1, robot-steps/s, same run;
   target: within 1.5x), and ``diffdrive_ppo_act`` in C and the ONNX actor (onnxruntime)
-  per call against ``make_agent("ppo").act``.
+  per call against the exported policy's ``PPOAgent.act``.
 - ``startup``: wall time of a fresh process running ``import diffdrive_gym; simulate(...)``
   with an empty kernel cache (cold) and a filled one (warm); baselines: a bare interpreter
   and the post's method in a fresh process. Targets: warm < 1 s, cold < 10 s.
@@ -792,15 +792,15 @@ def bench_export(ctx: Context) -> None:
                                      warmup=True)
         onnx_batch = median_seconds(lambda: session.run(["action"], batch_feed),
                                     ctx.repeats(21, 5), warmup=True) / len(observations)
-    report.value('make_agent("ppo").act', python_act, "s", "torch, one observation")
+    report.value("PPOAgent.act, the exported policy", python_act, "s", "torch, one observation")
     report.value("C diffdrive_ppo_act", c_batch, "s", "per call, 10,000 calls in C")
     report.value("C diffdrive_ppo_act via ctypes", c_ctypes, "s", "one call from Python")
     report.value("ONNX actor (onnxruntime), batch 1", onnx_single, "s", "session.run, 1 thread")
     report.value("ONNX actor (onnxruntime), batch 10,000", onnx_batch, "s", "per observation")
     report.ratio("C diffdrive_ppo_act / act speed", python_act, c_batch,
-                 baseline='time of make_agent("ppo").act / C time')
+                 baseline='time of PPOAgent.act / C time')
     report.ratio("ONNX batch 1 / act speed", python_act, onnx_single,
-                 baseline='time of make_agent("ppo").act / onnxruntime time')
+                 baseline='time of PPOAgent.act / onnxruntime time')
 
 
 # --------------------------------------------------------------------------- main

@@ -12,7 +12,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> None:
     """A few thousand steps through ``python -m rl_zoo3.train``: the YAML entry (with its
-    env_kwargs), the Zoo's vectorisation and normalisation, and a saved model."""
+    env_kwargs and its vec_env_wrapper, the command history), the Zoo's vectorisation and
+    normalisation, and a saved model that takes the observation and the history."""
     env_id = "DiffDriveLineRandomized-v1"
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id,
                "--gym-packages", "diffdrive_gym", "--conf-file",
@@ -25,3 +26,7 @@ def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> Non
     saved = list(tmp_path.rglob(f"{env_id}.zip"))
     assert saved, f"no model saved: {sorted(p.name for p in tmp_path.rglob('*'))[:20]}"
     assert list(tmp_path.rglob("vecnormalize.pkl")), "the YAML's normalize was not applied"
+    from stable_baselines3 import PPO
+
+    model = PPO.load(saved[0], device="cpu")
+    assert model.observation_space.shape == (12 + 2 * 3,), "the vec_env_wrapper was not applied"
