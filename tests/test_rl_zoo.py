@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,7 +28,9 @@ def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> Non
     saved = list(tmp_path.rglob(f"{env_id}.zip"))
     assert saved, f"no model saved: {sorted(p.name for p in tmp_path.rglob('*'))[:20]}"
     assert list(tmp_path.rglob("vecnormalize.pkl")), "the YAML's normalize was not applied"
-    from stable_baselines3 import PPO
-
-    model = PPO.load(saved[0], device="cpu")
-    assert model.observation_space.shape == (12 + 2 * 3,), "the vec_env_wrapper was not applied"
+    # Read the saved model's data rather than PPO.load it here: unpickling it imports
+    # rl_zoo3, whose import patches gymnasium's TimeLimit for the rest of the process.
+    with zipfile.ZipFile(saved[0]) as archive:
+        data = json.loads(archive.read("data"))
+    assert data["observation_space"]["_shape"] == [12 + 2 * 3], \
+        "the vec_env_wrapper (the command history) did not reach the model"
