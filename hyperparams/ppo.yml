@@ -35,10 +35,12 @@ DiffDriveLine-v0:
 # decaying learning rate (a constant 1e-3 collapsed in some seeds).
 # Measured by training with this script and scoring on the robustness conditions (PPO nominal
 # mean |e| / steady RMS / roughness under noise, post case + 8 episodes; LQR 0.50 cm /
-# 4e-5 / 0.021): this entry, seeds 0-2: 0.50 / 0.030 / 0.015 (shipped: no weave under one
+# 4e-5 / 0.021): this entry, seeds 0-4: 0.50 / 0.030 / 0.015 (shipped: no weave under one
 # or two steps of latency, 0.031 cm steady RMS and 0.55 cm mean |e| at two, LQR 0.49),
 # 0.67 / 0.063 / 0.014, 2.10 / 0.107 / 0.019 (seed 2 turns onto the line slowly and weaves
-# 2.2 cm p-p under two steps: the seed still decides the approach); with 3M steps, seeds
+# 2.2 cm p-p under two steps: the seed still decides the approach), 0.61 / 0.073 / 0.013,
+# 0.63 / 0.054 / 0.014; the speed gate twice as wide (0.5 v_ref, a patched constant),
+# seeds 0, 1: 0.49 / 0.039 / 0.012, 0.64 / 0.091 / 0.013; with 3M steps, seeds
 # 0-2: 0.52 / 0.057 / 0.020, 0.67 / 0.077 / 0.021, 0.64 / 0.160 / 0.020 (none weaves under
 # two steps); a history of two commands (3M): 0.70 / 0.122 / 0.025; approach 0.2 with
 # track 0.5 (3M): 0.53 / 0.107 / 0.018; heading 0.1 with approach 0.3, seeds 0-2: 0.50 /
