@@ -69,14 +69,12 @@ def metadata_path(model_path: str | os.PathLike) -> Path:
 
 def command_history_length(env: Any) -> int:
     """L of the :class:`diffdrive_gym.sb3.CommandHistory` in an SB3 wrapper chain, else 0."""
+    from stable_baselines3.common.vec_env import unwrap_vec_wrapper
+
     from diffdrive_gym.sb3 import CommandHistory
 
-    candidate = env
-    while candidate is not None:
-        if isinstance(candidate, CommandHistory):
-            return candidate.length
-        candidate = getattr(candidate, "venv", None)
-    return 0
+    wrapper = unwrap_vec_wrapper(env, CommandHistory)
+    return 0 if wrapper is None else wrapper.length
 
 
 def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
