@@ -29,7 +29,8 @@ from diffdrive_gym.validation import positive_number
 
 def unwrap_env(env: Any) -> Any:
     """The diffdrive-gym env inside ``env`` (Gymnasium wrappers, vector envs, the SB3
-    adapter), or ValueError if there is none."""
+    adapter, SB3's DummyVecEnv and its wrappers), or ValueError if there is none (an
+    env in another process, such as SB3's SubprocVecEnv, has none here)."""
     from diffdrive_gym.envs.base import TaskEnvMixin
 
     candidate = env
@@ -39,7 +40,9 @@ def unwrap_env(env: Any) -> Any:
         unwrapped = getattr(candidate, "unwrapped", None)
         if isinstance(unwrapped, TaskEnvMixin):
             return unwrapped
-        candidate = getattr(candidate, "venv", None)
+        envs = getattr(candidate, "envs", None)  # SB3's DummyVecEnv: its (alike) envs
+        candidate = envs[0] if isinstance(envs, list) and envs else getattr(
+            candidate, "venv", None)
         if candidate is None:
             break
     raise ValueError(f"env must be a diffdrive-gym env (or a wrapper of one), got {env!r}")

@@ -60,8 +60,9 @@ def export(
         raise ValueError(f"--policy: {error}") from None
     if weights.n_env_obs != 12:
         raise ValueError(f"--policy: the policy takes {weights.n_env_obs} observations "
-                         f"(besides {2 * weights.command_history} command-history inputs); "
-                         "the line task (example.c, the C encoder) has 12")
+                         f"(besides {2 * weights.command_history} command-history and "
+                         f"{weights.n_base} LQR inputs); the line task (example.c, the C "
+                         "encoder) has 12")
     texts = {
         "diffdrive_model.h": model_header(hub_force),
         "diffdrive_controllers.h": controllers_header(weights, hub_force),

@@ -14,8 +14,10 @@
   scale and clip, the MLP's weights and the action clip baked in as ``static const``
   arrays, evaluated with plain loops and no allocation by ``diffdrive_ppo_act``; the
   policy's own last commands, if it was trained with a command history
-  (:mod:`diffdrive_gym.command_history`), in a ``diffdrive_ppo_state`` struct that
-  ``diffdrive_ppo_step`` appends to the observation and updates.
+  (:mod:`diffdrive_gym.command_history`), and the LQR it corrects, for a residual policy
+  (:mod:`agents.residual`), in a ``diffdrive_ppo_state`` struct that
+  ``diffdrive_ppo_step`` keeps: it appends the LQR's command and the history to the
+  observation, runs the network and adds its scaled output to the LQR's command.
 
 Every number is printed so that it round-trips exactly (17 significant digits for
 doubles, the shortest round-tripping form for float32 weights).
@@ -78,53 +80,83 @@ def _activation_c(layer: Layer, variable: str) -> str:
 
 
 _PPO_STATE_TEMPLATE = """
-/* The policy's memory of its own commands (diffdrive_gym/command_history.py): its input
- * is the env's observation (DIFFDRIVE_PPO_N_ENV_OBS) followed by the
- * DIFFDRIVE_PPO_COMMAND_HISTORY commands before the last one, newest first (the
- * observation's previous_action holds the last one). Run the robot with
+/* The policy's memory (diffdrive_gym/command_history.py, agents/residual.py): its input
+ * is the env's observation (DIFFDRIVE_PPO_N_ENV_OBS), then, for a policy that corrects
+ * the LQR, the LQR's command (DIFFDRIVE_PPO_LQR_INPUTS = 2), then the
+ * DIFFDRIVE_PPO_COMMAND_HISTORY outputs before the last one, newest first (the
+ * observation's previous_action holds the last command). Run the robot with
  * diffdrive_ppo_reset at the start of each episode and diffdrive_ppo_step every step;
- * with no history diffdrive_ppo_step is diffdrive_ppo_act. */
+ * for a plain policy with no history diffdrive_ppo_step is diffdrive_ppo_act. */
 #define DIFFDRIVE_PPO_COMMAND_HISTORY {history}
-#define DIFFDRIVE_PPO_N_ENV_OBS (DIFFDRIVE_PPO_N_OBS - 2 * DIFFDRIVE_PPO_COMMAND_HISTORY)
-
+#define DIFFDRIVE_PPO_LQR_INPUTS {lqr_inputs}
+#define DIFFDRIVE_PPO_N_ENV_OBS \\
+    (DIFFDRIVE_PPO_N_OBS - DIFFDRIVE_PPO_LQR_INPUTS - 2 * DIFFDRIVE_PPO_COMMAND_HISTORY)
+{residual_macro}
 typedef struct {{
-    float commands[DIFFDRIVE_PPO_COMMAND_HISTORY + 1][2];  /* newest first, in [-1, 1] */
-}} diffdrive_ppo_state;
+    float commands[DIFFDRIVE_PPO_COMMAND_HISTORY + 1][2];  /* network outputs, newest first */
+{lqr_member}}} diffdrive_ppo_state;
 
 DIFFDRIVE_API void diffdrive_ppo_reset(diffdrive_ppo_state *state);
 DIFFDRIVE_API void diffdrive_ppo_step(diffdrive_ppo_state *state,
                                       const float obs[DIFFDRIVE_PPO_N_ENV_OBS],
                                       float action[2]);
 
-/* Forget the previous episode's commands. */
+/* Forget the previous episode. */
 DIFFDRIVE_API void diffdrive_ppo_reset(diffdrive_ppo_state *state)
 {{
     int k;
     for (k = 0; k <= DIFFDRIVE_PPO_COMMAND_HISTORY; ++k)
         state->commands[k][0] = state->commands[k][1] = 0.0f;
-}}
+{lqr_reset}}}
 
-/* action (2) in [-1, 1] for the env's observation obs and the commands in state; then
- * remembers the action. */
+/* action (2) in [-1, 1] for the env's observation obs and the memory in state; then
+ * remembers what it needs. */
 DIFFDRIVE_API void diffdrive_ppo_step(diffdrive_ppo_state *state,
                                       const float obs[DIFFDRIVE_PPO_N_ENV_OBS],
                                       float action[2])
 {{
-    float input[DIFFDRIVE_PPO_N_OBS];
+    const int older = DIFFDRIVE_PPO_N_ENV_OBS + DIFFDRIVE_PPO_LQR_INPUTS;
+    float input[DIFFDRIVE_PPO_N_OBS], output[2];
     int i, k;
     for (i = 0; i < DIFFDRIVE_PPO_N_ENV_OBS; ++i) input[i] = obs[i];
-    for (k = 1; k <= DIFFDRIVE_PPO_COMMAND_HISTORY; ++k) {{
-        input[DIFFDRIVE_PPO_N_ENV_OBS + 2 * (k - 1)] = state->commands[k][0];
-        input[DIFFDRIVE_PPO_N_ENV_OBS + 2 * (k - 1) + 1] = state->commands[k][1];
+{lqr_input}    for (k = 1; k <= DIFFDRIVE_PPO_COMMAND_HISTORY; ++k) {{
+        input[older + 2 * (k - 1)] = state->commands[k][0];
+        input[older + 2 * (k - 1) + 1] = state->commands[k][1];
     }}
-    diffdrive_ppo_act(input, action);
+    diffdrive_ppo_act(input, output);
     for (k = DIFFDRIVE_PPO_COMMAND_HISTORY; k > 0; --k) {{
         state->commands[k][0] = state->commands[k - 1][0];
         state->commands[k][1] = state->commands[k - 1][1];
     }}
-    state->commands[0][0] = action[0];
-    state->commands[0][1] = action[1];
-}}"""
+    state->commands[0][0] = output[0];
+    state->commands[0][1] = output[1];
+{compose}}}"""
+
+_PLAIN_OUTPUT = "    action[0] = output[0];\n    action[1] = output[1];\n"
+_RESIDUAL_PARTS = {
+    "residual_macro": ("/* action = clip(LQR + DIFFDRIVE_PPO_RESIDUAL_SCALE * output, -1, 1) */\n"
+                       "#define DIFFDRIVE_PPO_RESIDUAL_SCALE {scale}\n"),
+    "lqr_member": "    diffdrive_lqr_state lqr;  /* the LQR the policy corrects */\n",
+    "lqr_reset": "    diffdrive_lqr_reset(&state->lqr);\n",
+    "lqr_input": ("    diffdrive_lqr_act(&state->lqr, obs, &input[DIFFDRIVE_PPO_N_ENV_OBS]);\n"),
+    "compose": ("    for (i = 0; i < 2; ++i) {{\n"
+                "        const float a = input[DIFFDRIVE_PPO_N_ENV_OBS + i]\n"
+                "                        + DIFFDRIVE_PPO_RESIDUAL_SCALE * output[i];\n"
+                "        action[i] = a < -1.0f ? -1.0f : (a > 1.0f ? 1.0f : a);\n"
+                "    }}\n"),
+}
+
+
+def _state_source(policy: PolicyWeights) -> str:
+    """The ``diffdrive_ppo_state`` part: history, and the LQR for a residual policy."""
+    if policy.residual_scale:
+        parts = {key: text.format(scale=c_float(policy.residual_scale))
+                 for key, text in _RESIDUAL_PARTS.items()}
+    else:
+        parts = {key: "" for key in _RESIDUAL_PARTS}
+        parts["compose"] = _PLAIN_OUTPUT
+    return _PPO_STATE_TEMPLATE.format(history=policy.command_history,
+                                      lqr_inputs=policy.n_base, **parts)
 
 
 def ppo_source(policy: PolicyWeights) -> str:
@@ -199,7 +231,7 @@ def ppo_source(policy: PolicyWeights) -> str:
             "        action[i] = a < -1.0f ? -1.0f : (a > 1.0f ? 1.0f : a);",
             "    }",
             "}",
-            _PPO_STATE_TEMPLATE.format(history=policy.command_history)]
+            _state_source(policy)]
     return "\n".join(out)
 
 

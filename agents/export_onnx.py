@@ -4,18 +4,23 @@ The graph is built node by node with ``onnx.helper`` from
 :class:`agents.policy_weights.PolicyWeights` (no torch exporter, no onnxscript): it is the
 deterministic actor with the observation normalisation and the action clip folded in,
 
-    obs float32 (batch, n_obs) [, older_actions float32 (batch, 2 L) -> Concat]
+    obs float32 (batch, n_obs) [, base_action (batch, 2)] [, older_actions (batch, 2 L)]
+      -> Concat
       -> Cast double -> Sub mean -> Mul scale -> Clip +-clip_obs -> Cast float   (VecNormalize)
       -> [Gemm W_k, b_k -> activation] per hidden layer                          (float32)
       -> Gemm W_a, b_a [-> Tanh if squashed] -> Clip [-1, 1]
+      [-> Mul scale -> Add base_action -> Clip [-1, 1]]                (residual policy)
       -> action float32 (batch, 2)
 
 exactly the arithmetic of :class:`agents.ppo.PPOAgent` (normalisation in double, like its
 numpy code). A policy trained with a command history of length L
 (:mod:`diffdrive_gym.command_history`) has a second input, ``older_actions``: the caller's
 last L commands before the previous one, newest first, (motor 1, motor 2) each, zeros at
-an episode's start. ``onnx.checker.check_model(full_check=True)`` validates opset and
-shapes.
+an episode's start. A policy that corrects the LQR (:mod:`agents.residual`) takes the
+LQR's command for the same observation as ``base_action``: the caller runs the LQR
+(``diffdrive_lqr_act`` of the exported C header, or ``agents.lqr.LQRAgent``) with its
+integrators, as it keeps the older actions (the network's own outputs, for a residual
+policy). ``onnx.checker.check_model(full_check=True)`` validates opset and shapes.
 """
 
 from __future__ import annotations
@@ -34,13 +39,15 @@ OPSET = 17
 """ONNX opset of the exported graph (onnxruntime >= 1.13 runs it)."""
 INPUT_NAME = "obs"
 HISTORY_INPUT_NAME = "older_actions"
+BASE_INPUT_NAME = "base_action"
 OUTPUT_NAME = "action"
 
 
 def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
     """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_env_obs)
-    (and ``older_actions`` float32 (batch, 2 L) for a command history of length L),
-    output ``action`` float32 (batch, n_actions); checked with ``onnx.checker``."""
+    (``base_action`` float32 (batch, 2) for a residual policy, ``older_actions`` float32
+    (batch, 2 L) for a command history of length L), output ``action`` float32 (batch,
+    n_actions); checked with ``onnx.checker``."""
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -53,10 +60,14 @@ def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
     x = INPUT_NAME
     inputs = [helper.make_tensor_value_info(INPUT_NAME, TensorProto.FLOAT,
                                             ["batch", policy.n_env_obs])]
+    if policy.residual_scale:
+        inputs.append(helper.make_tensor_value_info(
+            BASE_INPUT_NAME, TensorProto.FLOAT, ["batch", policy.n_base]))
     if policy.command_history:
         inputs.append(helper.make_tensor_value_info(
             HISTORY_INPUT_NAME, TensorProto.FLOAT, ["batch", 2 * policy.command_history]))
-        nodes.append(helper.make_node("Concat", [INPUT_NAME, HISTORY_INPUT_NAME],
+    if len(inputs) > 1:
+        nodes.append(helper.make_node("Concat", [value.name for value in inputs],
                                       ["policy_input"], axis=1))
         x = "policy_input"
     if policy.normalize:
@@ -90,6 +101,12 @@ def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
         x = "squashed"
     low = constant("action_low", np.array(-1.0, dtype=np.float32))
     high = constant("action_high", np.array(1.0, dtype=np.float32))
+    if policy.residual_scale:  # action = clip(base + scale * clip(network), -1, 1)
+        scale = constant("residual_scale", np.array(policy.residual_scale, dtype=np.float32))
+        nodes += [helper.make_node("Clip", [x, low, high], ["residual"]),
+                  helper.make_node("Mul", ["residual", scale], ["residual_scaled"]),
+                  helper.make_node("Add", [BASE_INPUT_NAME, "residual_scaled"], ["composed"])]
+        x = "composed"
     nodes.append(helper.make_node("Clip", [x, low, high], [OUTPUT_NAME]))
 
     graph = helper.make_graph(

@@ -60,8 +60,11 @@ class PolicyWeights:
         squash: tanh on the action (SB3's squash_output, used with gSDE).
         source: the model file the weights came from.
         command_history: L, the policy's own commands it takes after the env's
-            observation (:mod:`diffdrive_gym.command_history`; 0: none), so the env's
-            observation has ``n_obs - 2 L`` components.
+            observation (:mod:`diffdrive_gym.command_history`; 0: none).
+        residual_scale: for a policy that corrects the LQR (:mod:`agents.residual`), the
+            scale of its output; its input is the observation, the LQR's command (2),
+            then the history, so the env's observation has ``n_obs - 2 - 2 L``
+            components. 0: a plain policy (``n_obs - 2 L``).
     """
 
     obs_mean: np.ndarray
@@ -73,6 +76,7 @@ class PolicyWeights:
     squash: bool
     source: str
     command_history: int = 0
+    residual_scale: float = 0.0
 
     @property
     def n_obs(self) -> int:
@@ -80,9 +84,14 @@ class PolicyWeights:
         return int(self.obs_mean.shape[0])
 
     @property
+    def n_base(self) -> int:
+        """Inputs that hold the LQR's command: 2 for a residual policy, else 0."""
+        return 2 if self.residual_scale else 0
+
+    @property
     def n_env_obs(self) -> int:
-        """Length of the env's observation, ``n_obs - 2 * command_history``."""
-        return self.n_obs - 2 * self.command_history
+        """Length of the env's observation, ``n_obs - n_base - 2 * command_history``."""
+        return self.n_obs - self.n_base - 2 * self.command_history
 
     @property
     def n_actions(self) -> int:
@@ -169,8 +178,9 @@ def load_policy_weights(
     """The deterministic actor of an SB3 PPO file and its VecNormalize statistics.
 
     model_path: an SB3 PPO ``model.zip``; stats_path: its pickled ``VecNormalize``
-    (default :func:`default_stats_path`). The command-history length comes from the
-    training metadata beside the model (``agents.ppo.read_command_history``). ValueError
+    (default :func:`default_stats_path`). The command-history length and the residual
+    scale come from the training metadata beside the model
+    (``agents.ppo.read_command_history``, ``agents.ppo.read_residual``). ValueError
     if either file is missing or not what it should be, or if the policy is not a plain
     MLP actor-critic with a Box action.
     """
@@ -241,12 +251,14 @@ def load_policy_weights(
         raise ValueError(f"policy {str(path)!r}: first layer takes {first_in} inputs, not {n_obs}")
     for array in (mean, scale):
         array.setflags(write=False)
-    from agents.ppo import read_command_history
+    from agents.ppo import read_command_history, read_residual
 
     history = read_command_history(path)
-    if n_obs <= 2 * history:
+    residual = read_residual(path)
+    n_base = 2 if residual else 0
+    if n_obs <= n_base + 2 * history:
         raise ValueError(f"policy {str(path)!r} takes {n_obs} inputs, too few for a command "
-                         f"history of {history}")
+                         f"history of {history}" + (" and the LQR's command" if n_base else ""))
     return PolicyWeights(mean, np.asarray(scale, dtype=np.float64), clip, normalize,
                          tuple(hidden), action, bool(policy.squash_output), str(path),
-                         history)
+                         history, residual["scale"] if residual else 0.0)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent, check_observation
+from agents.residual import check_residual, compose, make_base
 from diffdrive_gym.command_history import CommandBuffer, check_length
 
 POLICY_DIR = "policies"
@@ -77,9 +78,21 @@ def command_history_length(env: Any) -> int:
     return 0 if wrapper is None else wrapper.length
 
 
+def residual_entry(env: Any) -> dict[str, Any] | None:
+    """The :class:`agents.residual.LQRResidual` in an SB3 wrapper chain as its metadata
+    entry (``{"base": "lqr", "scale": s}``), else None."""
+    from stable_baselines3.common.vec_env import unwrap_vec_wrapper
+
+    from agents.residual_wrapper import LQRResidual
+
+    wrapper = unwrap_vec_wrapper(env, LQRResidual)
+    return None if wrapper is None else wrapper.metadata_entry
+
+
 def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
-    """What a policy trained on ``env`` must find again in the env it runs in, and the
-    length of the command history it takes beside the observation (0: none)."""
+    """What a policy trained on ``env`` must find again in the env it runs in, the
+    length of the command history it takes beside the observation (0: none) and the
+    controller it corrects (``residual``, None: none)."""
     from agents.base import unwrap_env
 
     inner = unwrap_env(env)
@@ -87,7 +100,8 @@ def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
             "observation_names": list(inner.observation_names),
             "v_ref": inner.task.v_ref, "v_max": inner.task.v_max,
             "control_dt": inner.task.control_dt,
-            "command_history": command_history_length(env)}
+            "command_history": command_history_length(env),
+            "residual": residual_entry(env)}
 
 
 def read_command_history(model_path: str | os.PathLike) -> int:
@@ -98,6 +112,15 @@ def read_command_history(model_path: str | os.PathLike) -> int:
         return 0
     value = json.loads(path.read_text()).get("command_history", 0)
     return 0 if value == 0 else check_length(f"command_history in {path}", value)
+
+
+def read_residual(model_path: str | os.PathLike) -> dict[str, Any] | None:
+    """The controller a model corrects, ``{"base": "lqr", "scale": s}``, recorded beside
+    it (``metadata_path``; None if the file or the key is missing: a plain policy)."""
+    path = metadata_path(model_path)
+    if not path.is_file():
+        return None
+    return check_residual(f"residual in {path}", json.loads(path.read_text()).get("residual"))
 
 
 class PPOAgent(Agent):
@@ -118,7 +141,11 @@ class PPOAgent(Agent):
     refused with a ValueError. A policy trained with a command history of length L
     (``command_history`` there; :mod:`diffdrive_gym.command_history`) is given the
     observation followed by the agent's own last L commands before the previous one,
-    which :meth:`reset` forgets.
+    which :meth:`reset` forgets. A residual policy (``residual`` there;
+    :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
+    is given the observation, the LQR's command and the older residuals, and the action
+    is the LQR's plus ``scale`` times the network's. :attr:`last_input` is what the
+    network was last given.
     """
 
     name = "ppo"
@@ -146,6 +173,10 @@ class PPOAgent(Agent):
         self.command_history = read_command_history(model_path)
         self._commands = (CommandBuffer(1, self.command_history)
                           if self.command_history else None)
+        self.residual = read_residual(model_path)
+        self.base = (make_base(self.residual["base"], env, **settings)
+                     if self.residual else None)
+        self.last_input: np.ndarray | None = None
         self._check_trained_on(model_path)
         with open(stats_path, "rb") as handle:
             normalizer = pickle.load(handle)
@@ -157,12 +188,14 @@ class PPOAgent(Agent):
 
     def _check_trained_on(self, model_path: Path) -> None:
         shape = self.model.observation_space.shape
-        expected = self.n_observations + 2 * self.command_history
+        n_base = 2 if self.residual else 0
+        expected = self.n_observations + n_base + 2 * self.command_history
         if shape != (expected,):
-            history = (f" plus {2 * self.command_history} command-history inputs"
-                       if self.command_history else "")
+            extra = "".join([" plus the LQR's 2" if n_base else "",
+                             f" plus {2 * self.command_history} command-history inputs"
+                             if self.command_history else ""])
             raise ValueError(f"the policy takes inputs of shape {shape}, the env gives "
-                             f"({self.n_observations},){history}: it was trained on "
+                             f"({self.n_observations},){extra}: it was trained on "
                              "another task")
         path = metadata_path(model_path)
         if not path.is_file():
@@ -180,9 +213,11 @@ class PPOAgent(Agent):
                 + "; this env has " + ", ".join(f"{k}={here[k]!r}" for k in differ))
 
     def reset(self) -> None:
-        """Forget the command history (nothing to do for a memoryless policy)."""
+        """Forget the command history and the LQR's integrators (if the policy has them)."""
         if self._commands is not None:
             self._commands.clear()
+        if self.base is not None:
+            self.base.reset()
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """VecNormalize's observation transform, float32."""
@@ -193,16 +228,18 @@ class PPOAgent(Agent):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic action for one observation: float32 (2,) in [-1, 1]."""
-        action, _ = self.model.predict(self.normalize(self.policy_input(obs)),
-                                       deterministic=True)
+        obs = check_observation(obs, self.n_observations).astype(np.float32)
+        parts = [obs]
+        if self.base is not None:
+            base = self.base.act(obs)
+            parts.append(base)
+        inputs = np.concatenate(parts)
+        if self._commands is not None:
+            inputs = self._commands.extend(inputs)[0]
+        self.last_input = inputs
+        action, _ = self.model.predict(self.normalize(inputs), deterministic=True)
         if self._commands is not None:
             self._commands.push(action)
+        if self.base is not None:
+            return compose(base, action, self.residual["scale"])
         return np.asarray(action, dtype=np.float32)
-
-    def policy_input(self, obs: np.ndarray) -> np.ndarray:
-        """What the network is given for ``obs`` now: the observation, then the command
-        history (if the policy has one), float32 (n_observations + 2 L,)."""
-        obs = check_observation(obs, self.n_observations)
-        if self._commands is None:
-            return obs.astype(np.float32)
-        return self._commands.extend(obs)[0]

@@ -756,10 +756,11 @@ def bench_export(ctx: Context) -> None:
         agent = make_agent("ppo", env=env)  # the policy export.py exported
         obs, _ = env.reset(seed=0)
         agent.reset()
-        rows = []  # the network's inputs: observation, then command history (if any)
+        rows = []  # the network's inputs: observation [, LQR command] [, command history]
         for _ in range(400):
-            rows.append(agent.policy_input(obs))
-            obs, _, terminated, truncated, _ = env.step(agent.act(obs))
+            action = agent.act(obs)
+            rows.append(agent.last_input)
+            obs, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 obs, _ = env.reset()
                 agent.reset()
@@ -779,12 +780,14 @@ def bench_export(ctx: Context) -> None:
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         session = ort.InferenceSession(str(directory / "ppo_policy.onnx"), options,
                                        providers=["CPUExecutionProvider"])
-        n_obs = len(one_obs)
+        n_obs, n_base = len(one_obs), 2 if agent.residual else 0
 
         def onnx_feed(inputs: np.ndarray) -> dict[str, np.ndarray]:
             feed = {"obs": np.ascontiguousarray(inputs[:, :n_obs])}
-            if inputs.shape[1] > n_obs:  # the command history, the model's second input
-                feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs:])
+            if n_base:  # a residual policy: the LQR's command
+                feed["base_action"] = np.ascontiguousarray(inputs[:, n_obs:n_obs + n_base])
+            if inputs.shape[1] > n_obs + n_base:  # the command history
+                feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs + n_base:])
             return feed
 
         feed, batch_feed = onnx_feed(one[None]), onnx_feed(observations)

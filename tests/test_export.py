@@ -222,28 +222,50 @@ def measured_observation(lib, state: np.ndarray, params: np.ndarray, info: dict,
     return obs
 
 
-def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0) -> np.ndarray:
-    """(n_envs * n_steps, n_obs) inputs of the shipped policy in PPO-driven episodes (with
-    exploration noise): the observations, then the command history (if it has one) of
-    what was commanded."""
+def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0
+                ) -> tuple[np.ndarray, np.ndarray | None]:
+    """(n_envs * n_steps, n_obs) inputs of the shipped policy's network in PPO-driven
+    episodes (with exploration noise): the observations, then the LQR's commands (a
+    residual policy) and the command history (if it has one) of the network's outputs;
+    and the LQR's commands alone (n_envs * n_steps, 2), None for a plain policy."""
+    from agents.residual import compose
     from diffdrive_gym.command_history import CommandBuffer
     from diffdrive_gym.envs import LineTrackingVectorEnv
 
     weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
     venv = LineTrackingVectorEnv(n_envs)
     obs, _ = venv.reset(seed=seed)
+    bases = ([make_agent("lqr", env=venv) for _ in range(n_envs)]
+             if weights.residual_scale else [])
     buffer = CommandBuffer(n_envs, weights.command_history or 1)
     rng = np.random.default_rng(seed)
-    rows = []
+    rows, base_rows = [], []
     for _ in range(n_steps):
-        inputs = buffer.extend(obs) if weights.command_history else obs.copy()
+        inputs = obs.copy()
+        if bases:
+            base = np.array([lqr.act(o) for lqr, o in zip(bases, obs, strict=True)])
+            base_rows.append(base)
+            inputs = np.concatenate([inputs, base], axis=1)
+        inputs = buffer.extend(inputs) if weights.command_history else inputs
         rows.append(inputs)
-        actions = weights.act(inputs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
-        actions = np.clip(actions, -1, 1).astype(np.float32)
-        buffer.push(actions)
-        obs, *_ = venv.step(actions)
+        outputs = weights.act(inputs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
+        outputs = np.clip(outputs, -1, 1).astype(np.float32)
+        buffer.push(outputs)
+        actions = compose(base, outputs, weights.residual_scale) if bases else outputs
+        obs, *_ = venv.step(actions)  # n_steps = the time limit: one episode per env
     venv.close()
-    return np.ascontiguousarray(np.concatenate(rows), dtype=np.float32)
+    return (np.ascontiguousarray(np.concatenate(rows), dtype=np.float32),
+            np.concatenate(base_rows) if bases else None)
+
+
+def onnx_feed(inputs: np.ndarray, n_obs: int, n_base: int) -> dict[str, np.ndarray]:
+    """The ONNX model's named inputs from rows of the network's input."""
+    feed = {"obs": np.ascontiguousarray(inputs[:, :n_obs])}
+    if n_base:
+        feed["base_action"] = np.ascontiguousarray(inputs[:, n_obs:n_obs + n_base])
+    if inputs.shape[1] > n_obs + n_base:
+        feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs + n_base:])
+    return feed
 
 
 def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
@@ -271,28 +293,30 @@ def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
 
 
 def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported):
-    """The shipped policy's network (its inputs: observation, then command history) in C
-    and ONNX against PPOAgent's own normalisation and SB3 policy call."""
+    """The shipped policy's network (its inputs: observation [, LQR command] [, command
+    history]) in C and ONNX against PPOAgent's own normalisation and SB3 policy call;
+    for a residual policy ONNX also adds the scaled output to the LQR's command."""
     import onnxruntime as ort
     import torch
 
+    from agents.residual import compose
+
     torch.set_num_threads(1)
-    inputs = real_inputs()
+    inputs, base = real_inputs()
     agent = make_agent("ppo", env=gym.make(SHIPPED_ENV_ID))  # what export.py exports
-    n_older = 2 * agent.command_history
-    assert inputs.shape == (10_000, 12 + n_older)
+    n_older, n_base = 2 * agent.command_history, 2 if agent.residual else 0
+    assert inputs.shape == (10_000, 12 + n_base + n_older)
     expected = np.clip(agent.model.predict(agent.normalize(inputs), deterministic=True)[0],
                        -1, 1)
     c_actions = np.empty((len(inputs), 2), dtype=np.float32)
     lib.shim_ppo_batch(inputs, len(inputs), c_actions)
     session = ort.InferenceSession(str(exported / "ppo_policy.onnx"),
                                    providers=["CPUExecutionProvider"])
-    feed = {"obs": np.ascontiguousarray(inputs[:, :12])}
-    if n_older:
-        feed["older_actions"] = np.ascontiguousarray(inputs[:, 12:])
-    (onnx_actions,) = session.run(["action"], feed)
+    (onnx_actions,) = session.run(["action"], onnx_feed(inputs, 12, n_base))
     assert onnx_actions.dtype == np.float32 and onnx_actions.shape == (10_000, 2)
     assert np.abs(c_actions - expected).max() <= 1e-5
+    if n_base:
+        expected = compose(base, expected, agent.residual["scale"])
     assert np.abs(onnx_actions - expected).max() <= 1e-5
     assert np.abs(expected).max() > 0.1  # not a trivial policy
     import onnx
@@ -302,6 +326,7 @@ def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported
     assert [op.version for op in model.opset_import] == [17]
     names = [(i.name, i.type, i.shape[1]) for i in session.get_inputs()]
     assert names == [("obs", "tensor(float)", 12)] + (
+        [("base_action", "tensor(float)", 2)] if n_base else []) + (
         [("older_actions", "tensor(float)", n_older)] if n_older else [])
     outputs = session.get_outputs()[0]
     assert (outputs.name, outputs.type, outputs.shape[1]) == ("action", "tensor(float)", 2)
@@ -506,6 +531,71 @@ def test_policy_with_a_command_history_in_c_and_onnx(tmp_path):
     assert [i.name for i in session.get_inputs()] == ["obs", "older_actions"]
     (onnx_actions,) = session.run(["action"], {"obs": observations,
                                                "older_actions": np.array(older)})
+    assert np.abs(onnx_actions - expected).max() <= 1e-5
+
+
+def test_residual_policy_in_c_and_onnx(tmp_path):
+    """A policy that corrects the LQR (scale 0.5, a command history of 2): the C
+    controller's diffdrive_ppo_step (its LQR inside) and the ONNX model fed the LQR's
+    command act as PPOAgent does over a closed-loop episode."""
+    import onnxruntime as ort
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.export_c import controllers_header
+    from agents.ppo import PPOAgent, metadata_path, training_metadata
+    from agents.residual_wrapper import LQRResidual
+    from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(9)
+    venv = VecNormalize(CommandHistory(LQRResidual(
+        DiffDriveVecEnv(1, env_id=SHIPPED_ENV_ID), scale=0.5), 2))
+    venv.obs_rms.mean = rng.normal(0.0, 0.3, 18)
+    venv.obs_rms.var = rng.uniform(0.01, 1.0, 18)
+    model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": [16, 16]}, seed=0)
+    with torch.no_grad():  # SB3 initialises the action layer near zero: make it act
+        model.policy.action_net.weight.normal_(0.0, 0.3)
+    model.save(tmp_path / "model.zip")
+    venv.save(tmp_path / "vecnormalize.pkl")
+    metadata_path(tmp_path / "model.zip").write_text(
+        json.dumps(training_metadata(venv, SHIPPED_ENV_ID)))
+    weights = load_policy_weights(tmp_path / "model.zip")
+    assert (weights.residual_scale, weights.command_history, weights.n_obs,
+            weights.n_env_obs) == (0.5, 2, 18, 12)
+
+    env = gym.make(SHIPPED_ENV_ID)
+    agent = PPOAgent(env, model_path=tmp_path / "model.zip")
+    lqr = make_agent("lqr", env=env)
+    obs, _ = env.reset(seed=4)
+    agent.reset()
+    lqr.reset()
+    observations, inputs, expected, moved = [], [], [], 0
+    for _ in range(200):
+        observations.append(obs)
+        expected.append(agent.act(obs))
+        inputs.append(agent.last_input)
+        moved += int(np.any(expected[-1] != lqr.act(obs)))  # the correction acts
+        obs, *_ = env.step(expected[-1])
+    observations, expected = np.array(observations, np.float32), np.array(expected)
+    inputs = np.array(inputs, np.float32)
+    assert moved > 100
+
+    (tmp_path / "ppo.c").write_text("#define DIFFDRIVE_API\n" + controllers_header(weights)
+                                    + "\n" + PPO_EPISODE)
+    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
+                    "-lm"], cwd=tmp_path, check=True, capture_output=True)
+    ppo = ctypes.CDLL(str(tmp_path / "libppo.so"))
+    ppo.shim_ppo_episode.argtypes = [F32, ctypes.c_int, F32]
+    c_actions = np.empty_like(expected)
+    ppo.shim_ppo_episode(observations, len(observations), c_actions)
+    assert np.abs(c_actions - expected).max() <= 1e-5
+
+    session = ort.InferenceSession(policy_onnx(weights).SerializeToString(),
+                                   providers=["CPUExecutionProvider"])
+    assert [i.name for i in session.get_inputs()] == ["obs", "base_action", "older_actions"]
+    (onnx_actions,) = session.run(["action"], onnx_feed(inputs, 12, 2))
     assert np.abs(onnx_actions - expected).max() <= 1e-5
 
 

@@ -1,0 +1,95 @@
+"""The SB3 side of residual policy learning (:mod:`agents.residual`): the env a residual
+policy trains in, for RL Zoo's ``vec_env_wrapper`` and ``scripts/train_ppo.py``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+    VecEnvWrapper,
+)
+
+from agents.residual import check_scale, compose, make_base
+
+
+class LQRResidual(VecEnvWrapper):
+    """The env seen by a residual policy: the LQR acts, the policy adds ``scale`` x r.
+
+    Observations: the wrapped one (n_obs,) followed by the LQR's command for it (2,), in
+    [-1, 1]; ``terminal_observation`` of an ending episode likewise (the LQR's command
+    for the last observation). Actions: the residual r, clipped to [-1, 1]; the env is
+    given :func:`compose` (base, r, scale). One LQR per env, reset at every episode
+    start (``reset``, an autoreset, ``env_method("reset")``, which returns what the
+    wrapped env returns, as for every SB3 wrapper). Put it directly on the
+    diffdrive-gym ``VecEnv`` (under ``CommandHistory`` and ``VecNormalize``): the LQR
+    reads the env's raw observations.
+
+    Args:
+        venv: an SB3 ``VecEnv`` of a diffdrive-gym env (``DiffDriveVecEnv``, optionally
+            monitored).
+        scale: the residual's reach, in (0, ``MAX_SCALE``].
+    """
+
+    base_name = "lqr"
+
+    def __init__(self, venv: VecEnv, scale: float = 0.5) -> None:
+        self.scale = check_scale("scale", scale)
+        space = venv.observation_space
+        if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
+            raise ValueError(f"LQRResidual needs a flat Box observation, got {space}")
+        if venv.action_space.shape != (2,):
+            raise ValueError(f"LQRResidual needs a (2,) action, got {venv.action_space}")
+        ones = np.ones(2, dtype=np.float32)
+        observation_space = gym.spaces.Box(
+            np.concatenate([space.low.astype(np.float32), -ones]),
+            np.concatenate([space.high.astype(np.float32), ones]), dtype=np.float32)
+        super().__init__(venv, observation_space=observation_space)
+        self._bases = [make_base(self.base_name, venv) for _ in range(venv.num_envs)]
+        self._base_actions = np.zeros((venv.num_envs, 2), dtype=np.float32)
+
+    @property
+    def metadata_entry(self) -> dict[str, Any]:
+        """What ``model.json`` records under ``residual``."""
+        return {"base": self.base_name, "scale": self.scale}
+
+    def _with_base(self, obs: np.ndarray, rows: Any = None) -> np.ndarray:
+        rows = range(self.num_envs) if rows is None else rows
+        for j in rows:
+            self._base_actions[j] = self._bases[j].act(obs[j])
+        return np.concatenate([np.asarray(obs, dtype=np.float32), self._base_actions],
+                              axis=1)
+
+    def reset(self) -> VecEnvObs:
+        obs = self.venv.reset()
+        for base in self._bases:
+            base.reset()
+        return self._with_base(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(compose(self._base_actions, actions, self.scale))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, reward, dones, infos = self.venv.step_wait()
+        for j in np.flatnonzero(dones):
+            if "terminal_observation" in infos[j]:
+                last = np.asarray(infos[j]["terminal_observation"], dtype=np.float32)
+                infos[j]["terminal_observation"] = np.concatenate(
+                    [last, self._bases[j].act(last)])
+            self._bases[j].reset()
+        return self._with_base(obs), reward, dones, infos
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        result = self.venv.env_method(method_name, *method_args, indices=indices,
+                                      **method_kwargs)
+        if method_name == "reset":  # those episodes start again, from the returned obs
+            for j, obs in zip(self._get_indices(indices), result, strict=True):
+                self._bases[j].reset()
+                self._base_actions[j] = self._bases[j].act(obs)
+        return result
