@@ -194,6 +194,13 @@ class PPOAgent(Agent):
             extra = "".join([" plus the LQR's 2" if n_base else "",
                              f" plus {2 * self.command_history} command-history inputs"
                              if self.command_history else ""])
+            if not metadata_path(model_path).is_file():
+                raise ValueError(
+                    f"the policy takes inputs of shape {shape}, the env gives "
+                    f"({self.n_observations},), and there is no {metadata_path(model_path)} "
+                    "saying what else it takes (a command history, the LQR's command): "
+                    "scripts/train_ppo.py writes it; for a model trained elsewhere, write "
+                    "agents.ppo.training_metadata(env, env_id) of its training env there")
             raise ValueError(f"the policy takes inputs of shape {shape}, the env gives "
                              f"({self.n_observations},){extra}: it was trained on "
                              "another task")

@@ -7,6 +7,8 @@ the env) plus a learned correction:
     action = clip(base + scale * clip(r, -1, 1), -1, 1)
     r = policy(obs, base[, older commands])           the network's output, the residual
 
+The LQR is :func:`make_base`'s: designed, like the LQR agent, for the env it runs in (its
+nominal robot and hub-force law); the C export's is the one for its ``hub_force``.
 The network sees the observation followed by ``base`` (the LQR's command, which depends
 on its integrators, not on the observation alone) and then, with a command history
 (:mod:`diffdrive_gym.command_history`), its own older *residuals*. A zero residual is the

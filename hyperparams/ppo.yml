@@ -19,24 +19,46 @@ DiffDriveLine-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
-# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. The policy is given its
-# own last three commands before the previous one beside the observation (vec_env_wrapper:
-# diffdrive_gym.sb3.CommandHistory, applied under VecNormalize by this script and by RL
-# Zoo; PPOAgent and the C and ONNX exports keep the same history): under latency the
-# commands still in flight decide what the robot does next, and the same entry without it
-# wove 1.2 cm peak to peak under two steps. Training-only settings through env_kwargs (the
-# env's constructor arguments): a sharp 1 cm tracking term for
-# millimetre steady state, a wide approach term (0.1 at 0.5 m) so no seed settles driving
-# parallel to the line, the action-rate penalty at 0.5 with scale 0.1 (small jitter costs
-# relatively more, a quick approach no more), little effort penalty, motor constants drawn
-# from (0.8, 1.2), the spread the robot is judged on, 0-2 steps of latency (the registered
-# variant's 0-1 left a limit cycle under one step) and half the low-cost robot's sensor
-# noise (the full noise left a millimetre offset nominally); 4M steps with a linearly
-# decaying learning rate (a constant 1e-3 collapsed in some seeds).
-# Measured by training with this script and scoring on the robustness conditions (PPO nominal
-# mean |e| / steady RMS / roughness under noise, post case + 8 episodes; LQR 0.50 cm /
-# 4e-5 / 0.021): this entry, seeds 0-4: 0.50 / 0.030 / 0.015 (shipped: no weave under one
-# or two steps of latency, 0.031 cm steady RMS and 0.55 cm mean |e| at two, LQR 0.49),
+# DiffDriveLineRandomized-v1: the shipped DiffDriveLine-v1 policy. PPO learns a residual
+# on the LQR (vec_env_wrapper: agents.residual_wrapper.LQRResidual, scale 0.5): the action
+# is the LQR's plus 0.5 x the network's output, and the network sees the observation, the
+# LQR's command and its own last three outputs before the previous one
+# (diffdrive_gym.sb3.CommandHistory). Both wrappers are applied under VecNormalize by this
+# script and by RL Zoo; PPOAgent and the C and ONNX exports run the same LQR and history.
+# A zero residual is the LQR, so training starts from a controller that holds the line,
+# has integral action (no steady offset) and tolerates 100 ms of latency, and PPO learns
+# what improves on it: chiefly a faster, non-overshooting turn onto the line. Training
+# episodes of 5 s (max_episode_steps: 100) instead of 20 s put four times as many
+# approaches in each batch: with 20 s episodes the residual learned mostly to ride the
+# sensor noise quietly and turned onto the line more slowly than the LQR alone (below).
+# Training-only settings through env_kwargs (the env's constructor arguments): a sharp
+# 1 cm tracking term, a wide approach term (0.1 at 0.5 m), the action-rate penalty at 0.5
+# with scale 0.1, little effort penalty, motor constants from (0.8, 1.2), 0-2 steps of
+# latency and half the low-cost robot's sensor noise; 2M steps, lr decaying linearly.
+# Residual runs (2M steps; PPO nominal mean |e| cm / its ratio to LQR's in the seven
+# robustness conditions / roughness under noise, LQR 0.50 cm / 1 / 0.021): this entry,
+# seeds 0-2: 0.39 / 0.68-0.95 / 0.023 (shipped), 0.39 / 0.66-0.93 / 0.022, 0.37 /
+# 0.68-0.91 / 0.022: no worse than LQR in all seven conditions for every seed. With 20 s
+# episodes: scale 0.5 0.56 / 1.07-1.13 / 0.014, scale 1.0 0.58 / 1.08-1.22 / 0.021;
+# heading weight 0 with approach 0.4 0.55 / 1.03-1.11 / 0.014; heading 0.1, approach 0.3,
+# action-rate 0.25 0.56 / 1.09-1.13 / 0.025; action-rate 0.1 0.54 / 1.04-1.08 / 0.077
+# (and 0.086 with heading 0, approach 0.4); 0-1 steps of latency, seeds 0-2 0.49 /
+# 0.93-1.02 / 0.013, 0.55 / 1.01-1.09 / 0.014, 0.50 / 0.93-1.02 / 0.014; half that noise
+# 0.57 / 1.08-1.13 / 0.021 (0-1 steps: 0.51 / 0.95-1.03 / 0.021); no latency 0.43 /
+# 0.68-4.3 / 0.014 (weaves 5 cm under two steps); no noise 0.40 / 0.76-0.90 / 0.086 (4x
+# LQR's roughness under noise: the target is 1.5x), no noise and no latency 0.29 /
+# 0.47-11; the noise on wheel rates and currents only 0.40 / 0.75-0.93 / 0.073, on the
+# cross-track error and heading only 0.56 / 1.06-1.13 / 0.014, the cross-track and
+# heading noise a tenth 0.50 / 0.92-1.01 / 0.042: the cross-track and heading noise is
+# what slowed the approach, and what a quiet policy must have seen.
+# Before the residual, PPO learned the whole controller: the same entry without
+# LQRResidual, with 20 s episodes and 4M steps, was the previous shipped policy (nominal
+# 0.50 cm, 1.01-1.12x LQR's in four conditions).
+# Whole-controller runs, measured by training with this script and scoring on the
+# robustness conditions (PPO nominal mean |e| / steady RMS / roughness under noise, post
+# case + 8 episodes; LQR 0.50 cm / 4e-5 / 0.021): that entry, seeds 0-4: 0.50 / 0.030 /
+# 0.015 (the previous shipped policy: no weave under one or two steps of latency, 0.031 cm
+# steady RMS and 0.55 cm mean |e| at two, LQR 0.49),
 # 0.67 / 0.063 / 0.014, 2.10 / 0.107 / 0.019 (seed 2 turns onto the line slowly and weaves
 # 2.2 cm p-p under two steps: the seed still decides the approach), 0.61 / 0.073 / 0.013,
 # 0.63 / 0.054 / 0.014; the speed gate twice as wide (0.5 v_ref, a patched constant),
@@ -115,11 +137,14 @@ DiffDriveLineRandomized-v1:
       heading_error: 0.00435
       wheel_rates: 0.065
       currents: 0.5
+    max_episode_steps: 100
   vec_env_wrapper:
+    - agents.residual_wrapper.LQRResidual:
+        scale: 0.5
     - diffdrive_gym.sb3.CommandHistory:
         length: 3
   n_envs: 32
-  n_timesteps: !!float 4e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256

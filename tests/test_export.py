@@ -359,8 +359,8 @@ def python_episode(agent_name: str, hub_force: str = "wheel",
     """Cross-track error every second of example.c's episode, by the Python env and agent
     (NaN after the episode ends, as example.c prints it, if ``may_end``)."""
     env = gym.make(SHIPPED_ENV_ID, hub_force=hub_force)  # the line task's physics
-    agent = make_agent(agent_name, env=env) if agent_name == "lqr" else \
-        make_agent(agent_name, env=gym.make(SHIPPED_ENV_ID))  # the policy export.py exports
+    agent = make_agent(agent_name, env=env)  # PPO: the policy export.py exports; the LQR
+    # it corrects, like the LQR agent, is designed for this env's hub-force law
     obs, info = env.reset(seed=0, options={"motor_constants": (1.0, 0.99),
                                            "initial_pose": (0.0, 0.0, 0.0)})
     agent.reset()
@@ -403,13 +403,13 @@ def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
     assert "hub_force seed" in output
     assert np.abs(rows[:, 2] - python_episode("lqr", "seed")).max() <= 1e-6
     # The shipped policy was trained on the "wheel" law; under "seed" (wheel-speed time
-    # constants of 0.5 s and 1.4 s instead of 0.03 s) its closed loop amplifies the float32
-    # rounding differences between C and torch (<= 4e-7 per action): with the current
-    # policy 1.4e-8 m at 1 s, 1e-7 m at 3 s, 1.3e-6 m over the 20 s; the previous one,
-    # which wove off the line under this law, reached a millimetre by 6 s. So the PPO
-    # column is compared tightly over the first second (where the two laws' trajectories
-    # are centimetres apart) and loosely over 4 s, and the LQR column, designed for the
-    # law, checks the export exactly.
+    # constants of 0.5 s and 1.4 s instead of 0.03 s) its closed loop can amplify the
+    # float32 rounding differences between C and torch (<= 2e-7 per action): with the
+    # current policy (a residual on the seed-law LQR here) 1.6e-8 m at 1 s and 5.4e-8 m
+    # over the 20 s; an earlier one, which wove off the line under this law, reached a
+    # millimetre by 6 s. So the PPO column is compared tightly over the first second
+    # (where the two laws' trajectories are centimetres apart) and loosely over 4 s, and
+    # the LQR column, designed for the law, checks the export exactly.
     python = python_episode("ppo", "seed", may_end=True)
     assert np.abs(rows[:2, 1] - python[:2]).max() <= 1e-6
     assert np.abs(rows[:5, 1] - python[:5]).max() <= 1e-4

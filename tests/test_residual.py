@@ -204,3 +204,15 @@ def test_training_records_the_residual_and_the_agent_runs_the_lqr(residual_run: 
 def test_agent_refuses_a_residual_model_on_another_observation(residual_run: Path) -> None:
     with pytest.raises(ValueError, match="LQR"):
         PPOAgent(gym.make("DiffDrivePath-v1"), model_path=residual_run / "model.zip")
+
+
+def test_agent_without_the_metadata_says_what_is_missing(residual_run: Path,
+                                                         tmp_path: Path) -> None:
+    """An RL Zoo model (no model.json beside it) takes more than the observation: the
+    error names the missing file instead of guessing."""
+    import shutil
+
+    shutil.copy(residual_run / "model.zip", tmp_path / "zoo.zip")
+    shutil.copy(residual_run / "vecnormalize.pkl", tmp_path / "vecnormalize.pkl")
+    with pytest.raises(ValueError, match="zoo.json saying what else it takes"):
+        PPOAgent(gym.make(ENV_ID), model_path=tmp_path / "zoo.zip")

@@ -14,8 +14,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> None:
     """A few thousand steps through ``python -m rl_zoo3.train``: the YAML entry (with its
-    env_kwargs and its vec_env_wrapper, the command history), the Zoo's vectorisation and
-    normalisation, and a saved model that takes the observation and the history."""
+    env_kwargs and its vec_env_wrappers, the LQR the policy corrects and the command
+    history), the Zoo's vectorisation and normalisation, and a saved model that takes the
+    observation, the LQR's command and the history."""
     env_id = "DiffDriveLineRandomized-v1"
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id,
                "--gym-packages", "diffdrive_gym", "--conf-file",
@@ -32,5 +33,5 @@ def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> Non
     # rl_zoo3, whose import patches gymnasium's TimeLimit for the rest of the process.
     with zipfile.ZipFile(saved[0]) as archive:
         data = json.loads(archive.read("data"))
-    assert data["observation_space"]["_shape"] == [12 + 2 * 3], \
-        "the vec_env_wrapper (the command history) did not reach the model"
+    assert data["observation_space"]["_shape"] == [12 + 2 + 2 * 3], \
+        "the vec_env_wrappers (the LQR's command, the command history) did not reach the model"
