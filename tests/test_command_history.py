@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from policy_helpers import train_tiny
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
@@ -128,21 +129,9 @@ def test_buffer_clips_and_shifts() -> None:
 @pytest.fixture(scope="module")
 def history_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """train_ppo.train on a YAML entry with RL Zoo's vec_env_wrapper, a tiny budget."""
-    sys.path.insert(0, str(REPO / "scripts"))
-    import train_ppo
-
-    directory = tmp_path_factory.mktemp("history")
-    config = directory / "ppo.yml"
-    config.write_text(
-        "DiffDriveLine-v1:\n  n_envs: 4\n  n_timesteps: 512\n  policy: 'MlpPolicy'\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n"
-        "  batch_size: 128\n  n_epochs: 1\n"
-        "  vec_env_wrapper:\n    - diffdrive_gym.sb3.CommandHistory:\n        length: 3\n")
-    out = directory / "run"
-    train_ppo.train(train_ppo.parse_args(
-        ["--config", str(config), "--env-id", ENV_ID, "--out", str(out), "--eval-every",
-         "256", "--eval-episodes", "1", "--no-progress-bar", "--threads", "1"]))
-    return out
+    return train_tiny(tmp_path_factory.mktemp("history"), ENV_ID,
+                      "  vec_env_wrapper:\n    - diffdrive_gym.sb3.CommandHistory:\n"
+                      "        length: 3\n")
 
 
 def test_training_records_the_history_and_the_agent_keeps_it(history_run: Path) -> None:

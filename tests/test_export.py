@@ -8,7 +8,6 @@ the tests (it never skips them).
 from __future__ import annotations
 
 import ctypes
-import json
 import shutil
 import subprocess
 import sys
@@ -17,6 +16,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from policy_helpers import save_untrained
 
 import diffdrive_gym
 from agents import make_agent
@@ -471,33 +471,36 @@ void shim_ppo_episode(const float *obs, int n, float *actions)
 """
 
 
+def c_episode(directory: Path, source: str, observations: np.ndarray) -> np.ndarray:
+    """The actions (n, 2) of diffdrive_ppo_step over ``observations`` (n, 12) from a fresh
+    diffdrive_ppo_reset, compiled from ``source`` (C defining the PPO controller)."""
+    (directory / "ppo.c").write_text("#define DIFFDRIVE_API\n" + source + "\n" + PPO_EPISODE)
+    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
+                    "-lm"], cwd=directory, check=True, capture_output=True)
+    ppo = ctypes.CDLL(str(directory / "libppo.so"))
+    ppo.shim_ppo_episode.argtypes = [F32, ctypes.c_int, F32]
+    actions = np.empty((len(observations), 2), dtype=np.float32)
+    ppo.shim_ppo_episode(np.ascontiguousarray(observations, dtype=np.float32),
+                         len(observations), actions)
+    return actions
+
+
 def test_policy_with_a_command_history_in_c_and_onnx(tmp_path):
     """A policy trained with a command history of 3 (metadata beside the model): the C
     controller's diffdrive_ppo_step and the ONNX model's two inputs act as PPOAgent does
     over a closed-loop episode, the history included."""
     import onnxruntime as ort
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.export_c import ppo_source
-    from agents.ppo import PPOAgent, metadata_path, training_metadata
+    from agents.ppo import PPOAgent
     from diffdrive_gym.command_history import CommandBuffer
     from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
 
     torch.set_num_threads(1)
-    rng = np.random.default_rng(8)
     venv = VecNormalize(CommandHistory(DiffDriveVecEnv(1, env_id=SHIPPED_ENV_ID), 3))
-    venv.obs_rms.mean = rng.normal(0.0, 0.3, 18)
-    venv.obs_rms.var = rng.uniform(0.01, 1.0, 18)
-    model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": [16, 16]}, seed=0)
-    with torch.no_grad():  # SB3 initialises the action layer near zero: make it act
-        model.policy.action_net.weight.normal_(0.0, 0.5)
-    model.save(tmp_path / "model.zip")
-    venv.save(tmp_path / "vecnormalize.pkl")
-    metadata_path(tmp_path / "model.zip").write_text(
-        json.dumps(training_metadata(venv, SHIPPED_ENV_ID)))
-    weights = load_policy_weights(tmp_path / "model.zip")
+    weights = save_untrained(tmp_path, venv, SHIPPED_ENV_ID, seed=8, action_std=0.5)
     assert (weights.command_history, weights.n_obs, weights.n_env_obs) == (3, 18, 12)
 
     env = gym.make(SHIPPED_ENV_ID)
@@ -512,14 +515,7 @@ def test_policy_with_a_command_history_in_c_and_onnx(tmp_path):
     observations, expected = np.array(observations, np.float32), np.array(expected)
     assert np.abs(np.diff(expected, axis=0)).max() > 0.01  # the history inputs vary
 
-    (tmp_path / "ppo.c").write_text("#define DIFFDRIVE_API\n#include <math.h>\n"
-                                    + ppo_source(weights) + "\n" + PPO_EPISODE)
-    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
-                    "-lm"], cwd=tmp_path, check=True, capture_output=True)
-    ppo = ctypes.CDLL(str(tmp_path / "libppo.so"))
-    ppo.shim_ppo_episode.argtypes = [F32, ctypes.c_int, F32]
-    c_actions = np.empty_like(expected)
-    ppo.shim_ppo_episode(observations, len(observations), c_actions)
+    c_actions = c_episode(tmp_path, "#include <math.h>\n" + ppo_source(weights), observations)
     assert np.abs(c_actions - expected).max() <= 1e-5
 
     buffer, older = CommandBuffer(1, 3), []
@@ -540,28 +536,17 @@ def test_residual_policy_in_c_and_onnx(tmp_path):
     command act as PPOAgent does over a closed-loop episode."""
     import onnxruntime as ort
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.export_c import controllers_header
-    from agents.ppo import PPOAgent, metadata_path, training_metadata
+    from agents.ppo import PPOAgent
     from agents.residual_wrapper import LQRResidual
     from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
 
     torch.set_num_threads(1)
-    rng = np.random.default_rng(9)
     venv = VecNormalize(CommandHistory(LQRResidual(
         DiffDriveVecEnv(1, env_id=SHIPPED_ENV_ID), scale=0.5), 2))
-    venv.obs_rms.mean = rng.normal(0.0, 0.3, 18)
-    venv.obs_rms.var = rng.uniform(0.01, 1.0, 18)
-    model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": [16, 16]}, seed=0)
-    with torch.no_grad():  # SB3 initialises the action layer near zero: make it act
-        model.policy.action_net.weight.normal_(0.0, 0.3)
-    model.save(tmp_path / "model.zip")
-    venv.save(tmp_path / "vecnormalize.pkl")
-    metadata_path(tmp_path / "model.zip").write_text(
-        json.dumps(training_metadata(venv, SHIPPED_ENV_ID)))
-    weights = load_policy_weights(tmp_path / "model.zip")
+    weights = save_untrained(tmp_path, venv, SHIPPED_ENV_ID, seed=9, action_std=0.3)
     assert (weights.residual_scale, weights.command_history, weights.n_obs,
             weights.n_env_obs) == (0.5, 2, 18, 12)
 
@@ -582,14 +567,7 @@ def test_residual_policy_in_c_and_onnx(tmp_path):
     inputs = np.array(inputs, np.float32)
     assert moved > 100
 
-    (tmp_path / "ppo.c").write_text("#define DIFFDRIVE_API\n" + controllers_header(weights)
-                                    + "\n" + PPO_EPISODE)
-    subprocess.run([compiler(), *CFLAGS, "-fPIC", "-shared", "ppo.c", "-o", "libppo.so",
-                    "-lm"], cwd=tmp_path, check=True, capture_output=True)
-    ppo = ctypes.CDLL(str(tmp_path / "libppo.so"))
-    ppo.shim_ppo_episode.argtypes = [F32, ctypes.c_int, F32]
-    c_actions = np.empty_like(expected)
-    ppo.shim_ppo_episode(observations, len(observations), c_actions)
+    c_actions = c_episode(tmp_path, controllers_header(weights), observations)
     assert np.abs(c_actions - expected).max() <= 1e-5
 
     session = ort.InferenceSession(policy_onnx(weights).SerializeToString(),

@@ -6,13 +6,13 @@ and the agent that runs a trained residual policy against SB3 on the wrapped env
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from policy_helpers import train_tiny
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
@@ -151,23 +151,11 @@ def test_wrapper_works_on_dummy_vec_env_under_history_and_vec_normalize() -> Non
 @pytest.fixture(scope="module")
 def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """train_ppo.train on a YAML entry with both wrappers, a tiny budget."""
-    sys.path.insert(0, str(REPO / "scripts"))
-    import train_ppo
-
-    directory = tmp_path_factory.mktemp("residual")
-    config = directory / "ppo.yml"
-    config.write_text(
-        f"{ENV_ID}:\n  n_envs: 4\n  n_timesteps: 512\n  policy: 'MlpPolicy'\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n"
-        "  batch_size: 128\n  n_epochs: 1\n"
-        "  policy_kwargs: \"dict(log_std_init=0.0)\"\n"
-        "  vec_env_wrapper:\n    - agents.residual_wrapper.LQRResidual:\n"
-        "        scale: 0.5\n    - diffdrive_gym.sb3.CommandHistory:\n        length: 2\n")
-    out = directory / "run"
-    train_ppo.train(train_ppo.parse_args(
-        ["--config", str(config), "--env-id", ENV_ID, "--out", str(out), "--eval-every",
-         "256", "--eval-episodes", "1", "--no-progress-bar", "--threads", "1"]))
-    return out
+    return train_tiny(tmp_path_factory.mktemp("residual"), ENV_ID,
+                      "  policy_kwargs: \"dict(log_std_init=0.0)\"\n"
+                      "  vec_env_wrapper:\n    - agents.residual_wrapper.LQRResidual:\n"
+                      "        scale: 0.5\n    - diffdrive_gym.sb3.CommandHistory:\n"
+                      "        length: 2\n")
 
 
 def test_training_records_the_residual_and_the_agent_runs_the_lqr(residual_run: Path) -> None:
