@@ -43,6 +43,17 @@ BASE_INPUT_NAME = "base_action"
 OUTPUT_NAME = "action"
 
 
+def input_feed(policy: PolicyWeights, inputs: np.ndarray) -> dict[str, np.ndarray]:
+    """The model's named inputs from rows of the network's input (batch, n_obs): the
+    observation, then the LQR's command (a residual policy), then the older actions."""
+    inputs = np.asarray(inputs, dtype=np.float32)
+    bounds = {INPUT_NAME: (0, policy.n_env_obs),
+              BASE_INPUT_NAME: (policy.n_env_obs, policy.n_env_obs + policy.n_base),
+              HISTORY_INPUT_NAME: (policy.n_env_obs + policy.n_base, policy.n_obs)}
+    return {name: np.ascontiguousarray(inputs[:, lo:hi])
+            for name, (lo, hi) in bounds.items() if hi > lo}
+
+
 def policy_onnx(policy: PolicyWeights) -> onnx.ModelProto:
     """The ONNX ``ModelProto`` of the actor: input ``obs`` float32 (batch, n_env_obs)
     (``base_action`` float32 (batch, 2) for a residual policy, ``older_actions`` float32

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnv,
@@ -16,6 +15,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from agents.residual import check_scale, compose, make_base
+from diffdrive_gym.sb3 import appended_observation_space
 
 
 class LQRResidual(VecEnvWrapper):
@@ -40,16 +40,8 @@ class LQRResidual(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, scale: float = 0.5) -> None:
         self.scale = check_scale("scale", scale)
-        space = venv.observation_space
-        if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
-            raise ValueError(f"LQRResidual needs a flat Box observation, got {space}")
-        if venv.action_space.shape != (2,):
-            raise ValueError(f"LQRResidual needs a (2,) action, got {venv.action_space}")
-        ones = np.ones(2, dtype=np.float32)
-        observation_space = gym.spaces.Box(
-            np.concatenate([space.low.astype(np.float32), -ones]),
-            np.concatenate([space.high.astype(np.float32), ones]), dtype=np.float32)
-        super().__init__(venv, observation_space=observation_space)
+        super().__init__(venv, observation_space=appended_observation_space(
+            venv, 2, "LQRResidual"))
         self._bases = [make_base(self.base_name, venv) for _ in range(venv.num_envs)]
         self._base_actions = np.zeros((venv.num_envs, 2), dtype=np.float32)
 

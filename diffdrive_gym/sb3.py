@@ -135,6 +135,21 @@ class DiffDriveVecEnv(VecEnv):
         return list(frames) if frames is not None else [None] * self.num_envs
 
 
+def appended_observation_space(venv: VecEnv, n_extra: int, wrapper: str) -> gym.spaces.Box:
+    """``venv``'s flat Box observation space with ``n_extra`` components in [-1, 1]
+    appended (float32), for a wrapper that appends them to a robot's (2,)-action
+    observations; ValueError naming ``wrapper`` for any other space."""
+    space = venv.observation_space
+    if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
+        raise ValueError(f"{wrapper} needs a flat Box observation, got {space}")
+    if venv.action_space.shape != (2,):
+        raise ValueError(f"{wrapper} needs a (2,) action, got {venv.action_space}")
+    ones = np.ones(n_extra, dtype=np.float32)
+    return gym.spaces.Box(np.concatenate([space.low.astype(np.float32), -ones]),
+                          np.concatenate([space.high.astype(np.float32), ones]),
+                          dtype=np.float32)
+
+
 class CommandHistory(VecEnvWrapper):
     """Each observation followed by the last ``length`` commands before the previous one.
 
@@ -153,16 +168,8 @@ class CommandHistory(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, length: int = 3) -> None:
         length = check_length("length", length)
-        space = venv.observation_space
-        if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
-            raise ValueError(f"CommandHistory needs a flat Box observation, got {space}")
-        if venv.action_space.shape != (2,):
-            raise ValueError(f"CommandHistory needs a (2,) action, got {venv.action_space}")
-        ones = np.ones(2 * length, dtype=np.float32)
-        observation_space = gym.spaces.Box(
-            np.concatenate([space.low.astype(np.float32), -ones]),
-            np.concatenate([space.high.astype(np.float32), ones]), dtype=np.float32)
-        super().__init__(venv, observation_space=observation_space)
+        super().__init__(venv, observation_space=appended_observation_space(
+            venv, 2 * length, "CommandHistory"))
         self.length = length
         self._buffer = CommandBuffer(venv.num_envs, length)
         self._actions: np.ndarray | None = None

@@ -713,7 +713,9 @@ def bench_export(ctx: Context) -> None:
     import torch
 
     from agents import make_agent
-    from agents.ppo import SHIPPED_ENV_ID
+    from agents.export_onnx import input_feed
+    from agents.policy_weights import load_policy_weights
+    from agents.ppo import SHIPPED_ENV_ID, shipped_policy_files
 
     torch.set_num_threads(1)
     report = ctx.report
@@ -780,17 +782,8 @@ def bench_export(ctx: Context) -> None:
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         session = ort.InferenceSession(str(directory / "ppo_policy.onnx"), options,
                                        providers=["CPUExecutionProvider"])
-        n_obs, n_base = len(one_obs), 2 if agent.residual else 0
-
-        def onnx_feed(inputs: np.ndarray) -> dict[str, np.ndarray]:
-            feed = {"obs": np.ascontiguousarray(inputs[:, :n_obs])}
-            if n_base:  # a residual policy: the LQR's command
-                feed["base_action"] = np.ascontiguousarray(inputs[:, n_obs:n_obs + n_base])
-            if inputs.shape[1] > n_obs + n_base:  # the command history
-                feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs + n_base:])
-            return feed
-
-        feed, batch_feed = onnx_feed(one[None]), onnx_feed(observations)
+        weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
+        feed, batch_feed = input_feed(weights, one[None]), input_feed(weights, observations)
         onnx_single = median_seconds(lambda: session.run(["action"], feed), repeats,
                                      warmup=True)
         onnx_batch = median_seconds(lambda: session.run(["action"], batch_feed),

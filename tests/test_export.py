@@ -21,7 +21,7 @@ from policy_helpers import save_untrained
 import diffdrive_gym
 from agents import make_agent
 from agents.export import FILES, export
-from agents.export_onnx import policy_onnx
+from agents.export_onnx import input_feed, policy_onnx
 from agents.policy_weights import load_policy_weights
 from agents.ppo import SHIPPED_ENV_ID, shipped_policy_files
 from diffdrive_gym import RobotParams, core, simulate
@@ -258,16 +258,6 @@ def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0
             np.concatenate(base_rows) if bases else None)
 
 
-def onnx_feed(inputs: np.ndarray, n_obs: int, n_base: int) -> dict[str, np.ndarray]:
-    """The ONNX model's named inputs from rows of the network's input."""
-    feed = {"obs": np.ascontiguousarray(inputs[:, :n_obs])}
-    if n_base:
-        feed["base_action"] = np.ascontiguousarray(inputs[:, n_obs:n_obs + n_base])
-    if inputs.shape[1] > n_obs + n_base:
-        feed["older_actions"] = np.ascontiguousarray(inputs[:, n_obs + n_base:])
-    return feed
-
-
 def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
     """The measurements are the env's state (wheel rates, currents), its info (errors) and
     what the robot keeps itself (last action, the clipped integral of e dt)."""
@@ -312,7 +302,8 @@ def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported
     lib.shim_ppo_batch(inputs, len(inputs), c_actions)
     session = ort.InferenceSession(str(exported / "ppo_policy.onnx"),
                                    providers=["CPUExecutionProvider"])
-    (onnx_actions,) = session.run(["action"], onnx_feed(inputs, 12, n_base))
+    weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
+    (onnx_actions,) = session.run(["action"], input_feed(weights, inputs))
     assert onnx_actions.dtype == np.float32 and onnx_actions.shape == (10_000, 2)
     assert np.abs(c_actions - expected).max() <= 1e-5
     if n_base:
@@ -573,7 +564,7 @@ def test_residual_policy_in_c_and_onnx(tmp_path):
     session = ort.InferenceSession(policy_onnx(weights).SerializeToString(),
                                    providers=["CPUExecutionProvider"])
     assert [i.name for i in session.get_inputs()] == ["obs", "base_action", "older_actions"]
-    (onnx_actions,) = session.run(["action"], onnx_feed(inputs, 12, 2))
+    (onnx_actions,) = session.run(["action"], input_feed(weights, inputs))
     assert np.abs(onnx_actions - expected).max() <= 1e-5
 
 
