@@ -19,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.envs.path_task import CURVATURE_OBSERVATIONS
-from diffdrive_gym.envs.task import LineTask, TrackingTask
-from diffdrive_gym.envs.terms import ObservationTerm
-from diffdrive_gym.layout import check_hub_force
-from diffdrive_gym.params import RobotParams
+from diffdrive_gym.engine.terms import ObservationTerm
+from diffdrive_gym.simulation.layout import check_hub_force
+from diffdrive_gym.simulation.params import RobotParams
+from diffdrive_gym.tasks.line.task import LineTask
+from diffdrive_gym.tasks.path.task import CURVATURE_OBSERVATIONS
+from diffdrive_gym.tasks.tracking.task import TrackingTask
 from diffdrive_gym.validation import positive_number
 
 
@@ -55,7 +56,7 @@ class EnvSettings:
     Attributes:
         task: the task (speeds, limits, observation terms); default ``LineTask()``.
         params: the nominal robot (K1 = K2 = 1 unless told otherwise).
-        hub_force: "wheel" or "seed".
+        hub_force: "wheel" or "post".
     """
 
     task: TrackingTask = dataclasses.field(default_factory=LineTask)
@@ -66,7 +67,7 @@ class EnvSettings:
         if not isinstance(self.task, TrackingTask):
             raise ValueError(f"task must be a TrackingTask, got {self.task!r}")
         object.__setattr__(self, "params", RobotParams.coerce(self.params))
-        check_hub_force(self.hub_force)
+        object.__setattr__(self, "hub_force", check_hub_force(self.hub_force))
 
     @classmethod
     def from_env(cls, env: Any) -> EnvSettings:
@@ -139,7 +140,7 @@ class Measurement:
 CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = tuple(
     (name, ahead) for name, _, ahead in CURVATURE_OBSERVATIONS)
 """The path task's curvature observations and how far (m of path ahead of the robot's
-foot point) each is read (``diffdrive_gym.envs.path_task.CURVATURE_OBSERVATIONS``)."""
+foot point) each is read (``diffdrive_gym.tasks.path.task.CURVATURE_OBSERVATIONS``)."""
 
 
 def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:
@@ -236,7 +237,7 @@ class Agent(abc.ABC):
         env: the env the agent will run in (single, vector, SB3 adapter, or a wrapper):
             its task, nominal robot and hub-force law. Default: ``DiffDriveLine-v0``.
         v_ref, v_max, control_dt, params, hub_force: without an env, the settings of the
-            default line env to change (m/s, V, s, RobotParams or dict, "wheel"/"seed");
+            default line env to change (m/s, V, s, RobotParams or dict, "wheel"/"post");
             with an env they must not be given (the env's are used).
     """
 

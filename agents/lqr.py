@@ -17,9 +17,9 @@ from agents.base import (
     curvature_ahead,
     decode,
 )
-from diffdrive_gym.envs.task import INTEGRAL_LIMIT
-from diffdrive_gym.layout import STATE_NAMES
-from diffdrive_gym.linearize import LinearModel, linearize
+from diffdrive_gym.simulation.layout import STATE_NAMES
+from diffdrive_gym.simulation.linearize import LinearModel, linearize
+from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT
 from diffdrive_gym.validation import check_fields, coerce_dataclass, positive_number
 
 ERROR_STATES: tuple[str, ...] = ("y", "theta", "phi1_dot", "phi2_dot", "i1", "i2")
@@ -166,7 +166,7 @@ class LQRAgent(Agent):
     """Discrete-time LQR with integral action on the symbolically linearised model.
 
     Design (:func:`design`): the minimal model is linearised about straight driving at
-    v_ref (:func:`diffdrive_gym.linearize.linearize`, nominal K1 = K2 = 1), reduced to
+    v_ref (:func:`diffdrive_gym.simulation.linearize.linearize`, nominal K1 = K2 = 1), reduced to
     the error state (e, theta, phi1', phi2', i1, i2), discretised with a zero-order hold
     at ``control_dt``, augmented with two integrators (of the cross-track error and of
     the speed error, updated like the env's cross-track integral, obs 11) and closed

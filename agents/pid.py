@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent, Integrator, curvature_ahead, decode
-from diffdrive_gym.envs.task import INTEGRAL_LIMIT
+from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
 
@@ -45,7 +45,7 @@ class PIDGains:
 
     The mapping to voltages assumes the wheels follow their commanded rates within a
     control step, true for the default "wheel" hub-force law (wheel-speed time constant
-    0.03 s). With the post's "seed" law (0.5 s and 1.4 s) these gains do not settle
+    0.03 s). With the post's "post" law (0.5 s and 1.4 s) these gains do not settle
     (about 0.5 m RMS error, no termination); the LQR, designed from the model, does.
     """
 

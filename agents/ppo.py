@@ -12,7 +12,7 @@ import numpy as np
 
 from agents.base import Agent, check_observation
 from agents.residual import check_residual, compose, make_base
-from diffdrive_gym.command_history import CommandBuffer, check_length
+from diffdrive_gym.integrations.command_history import CommandBuffer, check_length
 
 POLICY_DIR = "policies"
 MODEL_FILE = "ppo_diffdrive.zip"
@@ -69,10 +69,11 @@ def metadata_path(model_path: str | os.PathLike) -> Path:
 
 
 def command_history_length(env: Any) -> int:
-    """L of the :class:`diffdrive_gym.sb3.CommandHistory` in an SB3 wrapper chain, else 0."""
+    """L of the :class:`diffdrive_gym.integrations.sb3.CommandHistory` in an SB3 wrapper
+    chain, else 0."""
     from stable_baselines3.common.vec_env import unwrap_vec_wrapper
 
-    from diffdrive_gym.sb3 import CommandHistory
+    from diffdrive_gym.integrations.sb3 import CommandHistory
 
     wrapper = unwrap_vec_wrapper(env, CommandHistory)
     return 0 if wrapper is None else wrapper.length
@@ -139,7 +140,7 @@ class PPOAgent(Agent):
     The task, observation layout, v_ref, v_max and control_dt the policy was trained on
     are read from the JSON beside the model (``metadata_path``); an env that differs is
     refused with a ValueError. A policy trained with a command history of length L
-    (``command_history`` there; :mod:`diffdrive_gym.command_history`) is given the
+    (``command_history`` there; :mod:`diffdrive_gym.integrations.command_history`) is given the
     observation followed by the agent's own last L commands before the previous one,
     which :meth:`reset` forgets. A residual policy (``residual`` there;
     :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network

@@ -11,8 +11,8 @@ The LQR is :func:`make_base`'s: designed, like the LQR agent, for the env it run
 nominal robot and hub-force law); the C export's is the one for its ``hub_force``.
 The network sees the observation followed by ``base`` (the LQR's command, which depends
 on its integrators, not on the observation alone) and then, with a command history
-(:mod:`diffdrive_gym.command_history`), its own older *residuals*. A zero residual is the
-LQR exactly, so training starts from a controller that already holds the line, has
+(:mod:`diffdrive_gym.integrations.command_history`), its own older *residuals*. A zero
+residual is the LQR exactly, so training starts from a controller that already holds the line, has
 integral action (no steady offset under motor mismatch) and tolerates latency, and PPO
 learns only what improves on it (Johannink et al. 2019, "Residual reinforcement learning
 for robot control"; Silver et al. 2018, "Residual policy learning").

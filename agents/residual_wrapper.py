@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from agents.residual import check_scale, compose, make_base
-from diffdrive_gym.sb3 import appended_observation_space
+from diffdrive_gym.integrations.sb3 import appended_observation_space
 
 
 class LQRResidual(VecEnvWrapper):

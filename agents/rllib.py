@@ -37,7 +37,7 @@ class RLlibAgent(Agent):
         import torch
         from ray.rllib.core.rl_module.rl_module import RLModule
 
-        from diffdrive_gym.rllib import module_checkpoint
+        from diffdrive_gym.integrations.rllib import module_checkpoint
 
         torch.set_num_threads(1)
         self.checkpoint = module_checkpoint(checkpoint)

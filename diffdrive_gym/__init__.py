@@ -1,14 +1,14 @@
 """diffdrive-gym: the SymPy differential-drive robot as a Gymnasium environment.
 
 >>> from diffdrive_gym import RobotParams, simulate
->>> traj = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="seed")
+>>> traj = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="post")
 >>> round(float(traj["y"][-1]), 2)
 -2.44
 """
 
-from diffdrive_gym.params import RobotParams
 from diffdrive_gym.registration import ENV_ID, register
-from diffdrive_gym.simulate import Trajectory, simulate
+from diffdrive_gym.simulation.params import RobotParams
+from diffdrive_gym.simulation.simulate import Trajectory, simulate
 
 register()
 

@@ -1,7 +1,7 @@
 """The package's one on-disk cache: checksummed files written atomically.
 
-Generated kernels (:mod:`diffdrive_gym.codegen`) and linear models
-(:mod:`diffdrive_gym.linearize`) live in :func:`cache_dir` under names that hash
+Generated kernels (:mod:`diffdrive_gym.simulation.codegen`) and linear models
+(:mod:`diffdrive_gym.simulation.linearize`) live in :func:`cache_dir` under names that hash
 everything that determines their content (:func:`content_key`). Each file starts with a
 one-line header carrying the SHA-256 of the rest, so a truncated or corrupted file is
 detected (:func:`read_checksummed` returns None) and rebuilt. Every write, here and in

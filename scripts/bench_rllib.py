@@ -6,7 +6,7 @@ One Algorithm with two remote env runners (1 CPU each, native vector env). Sampl
 ``--steps`` env steps per runner is timed on runner 1 alone and on both at once,
 alternating (ABAB...) so a change in the machine's load hits both alike; the ratio of
 their env steps/s is the scaling. Then runner 1 samples under cProfile, which splits its
-time into the project's vector env (``LineTrackingVectorEnv.step``/``reset``), RLlib's
+time into the project's vector env (``DiffDriveLineVectorEnv.step``/``reset``), RLlib's
 info wrapper and the rest (RLModule inference, connectors, episode bookkeeping), and once
 more with only the env's step/reset timed (perf_counter): cProfile's per-call overhead
 weighs on RLlib's many small Python calls, not on the compiled env, so the timed share is
@@ -29,7 +29,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
-from diffdrive_gym import rllib as drl  # noqa: E402
+from diffdrive_gym.integrations import rllib as drl  # noqa: E402
 
 ENV_FILE = "line_tracking_vector.py"
 

@@ -2,9 +2,9 @@
 
 Sections (run all, or pick with ``--only NAME``; ``--list`` shows them):
 
-- ``drift``: the post's 10 s drift run (K2 = 0.99, 24/24 V, seed law) by ``simulate()``
+- ``drift``: the post's 10 s drift run (K2 = 0.99, 24/24 V, post law) by ``simulate()``
   versus the post's own method (its lambdified LagrangesMethod rhs inside ``odeint``,
-  ``scripts/post_method.py``). Target: >= 1000x.
+  ``diffdrive_zoo/post_method.py``). Target: >= 1000x.
 - ``batch``: robot-steps per second of the batched compiled core, a robot-step being one
   0.05 s control step of ``core.stable_substeps`` RK4 substeps (``rk4_advance``), at
   N = 1, 16, 256, 1024 robots with their own K1, K2; baselines: the same RK4 with the
@@ -51,12 +51,12 @@ from typing import Any
 import numpy as np
 
 import diffdrive_gym
-from diffdrive_gym import RobotParams, core, simulate
-from diffdrive_gym.layout import N_PARAMETERS, N_STATES, PARAMETER_NAMES
+from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym.simulation import core
+from diffdrive_gym.simulation.layout import N_PARAMETERS, N_STATES, PARAMETER_NAMES
+from diffdrive_zoo import post_method
 
 SCRIPTS = Path(__file__).resolve().parent
-sys.path.insert(0, str(SCRIPTS))
-import post_method  # noqa: E402 - a sibling script module, found through SCRIPTS
 
 CONTROL_DT = 0.05
 """s, one control step (the env's), the unit of a robot-step."""
@@ -221,8 +221,8 @@ def run_post_drift(rhs_func: post_method.RhsFunction) -> np.ndarray:
 
 
 def run_simulate_drift(dt: float | None = None) -> diffdrive_gym.Trajectory:
-    """The same run by ``simulate()`` (seed law, the post's)."""
-    return simulate(DRIFT_VOLTS, DRIFT_T_FINAL, params=DRIFT_PARAMS, hub_force="seed", dt=dt)
+    """The same run by ``simulate()`` (post law, the post's)."""
+    return simulate(DRIFT_VOLTS, DRIFT_T_FINAL, params=DRIFT_PARAMS, hub_force="post", dt=dt)
 
 
 def count_post_evaluations(rhs_func: post_method.RhsFunction) -> int:
@@ -251,7 +251,7 @@ def bench_drift(ctx: Context) -> None:
     report.value("post: odeint run", post_seconds, "s", "LSODA, default tolerances")
     sim_seconds = median_seconds(run_simulate_drift, ctx.repeats(21, 7), warmup=True)
     report.value("simulate(): default dt", sim_seconds, "s")
-    substeps = core.stable_substeps(DRIFT_PARAMS.to_array()[None], CONTROL_DT, V_MAX, "seed")
+    substeps = core.stable_substeps(DRIFT_PARAMS.to_array()[None], CONTROL_DT, V_MAX, "post")
     env_dt = CONTROL_DT / substeps
     env_seconds = median_seconds(lambda: run_simulate_drift(env_dt), ctx.repeats(21, 7),
                                  warmup=True)
@@ -314,7 +314,7 @@ def numpy_rk4_advance(rhs: Callable, states: np.ndarray, volts: np.ndarray,
 
 @section("batch", "batched compiled core: robot-steps/s (one 0.05 s control step each)")
 def bench_batch(ctx: Context) -> None:
-    from diffdrive_gym.codegen import numpy_rhs
+    from diffdrive_gym.simulation.codegen import numpy_rhs
 
     report = ctx.report
     hub_force = "wheel"
@@ -364,15 +364,14 @@ import json, sys, time
 start = time.perf_counter()
 import diffdrive_gym
 from diffdrive_gym import RobotParams
-traj = diffdrive_gym.simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="seed")
+traj = diffdrive_gym.simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="post")
 print(json.dumps({"y": float(traj["y"][-1]), "sympy_imported": "sympy" in sys.modules,
                   "in_process_s": time.perf_counter() - start}))
 """
 
 POST_STARTUP_CODE = """\
 import json, sys
-sys.path.insert(0, {scripts!r})
-import post_method
+from diffdrive_zoo import post_method
 xs = post_method.run(post_method.POST_VALUES_K2_099, (24.0, 24.0), 10.0, 1000)
 print(json.dumps({{"y": float(xs[-1, 1])}}))
 """
@@ -470,11 +469,11 @@ def pendulum_rate(ctx: Context, budget: float) -> float:
 
 @section("env", "single env: DiffDriveLine-v0 steps/s vs Gymnasium's Pendulum-v1")
 def bench_env(ctx: Context) -> None:
-    from diffdrive_gym.envs import LineTrackingEnv
+    from diffdrive_gym.tasks import DiffDriveLineEnv
 
     report = ctx.report
     budget = 0.2 if ctx.quick else 0.5
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0)
     action = np.array([0.5, 0.5], dtype=np.float32)
     ours = statistics.median(
@@ -491,14 +490,14 @@ def bench_env(ctx: Context) -> None:
 def bench_vector(ctx: Context) -> None:
     from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
-    from diffdrive_gym.envs import LineTrackingVectorEnv
+    from diffdrive_gym.tasks import DiffDriveLineVectorEnv
 
     report = ctx.report
     budget = 0.2 if ctx.quick else 0.5
     pendulum = pendulum_rate(ctx, budget)
     report.value("Pendulum-v1 (unwrapped, single)", pendulum, "steps/s")
     for n in ENV_SIZES:
-        venv = LineTrackingVectorEnv(n)
+        venv = DiffDriveLineVectorEnv(n)
         venv.reset(seed=0)
         actions = np.full((n, 2), 0.5, dtype=np.float32)
         ours = statistics.median(rate_per_second(lambda venv=venv, a=actions: venv.step(a), n,
@@ -519,7 +518,7 @@ def bench_vector(ctx: Context) -> None:
 
         bare = statistics.median(rate_per_second(bare_step, n, budget)
                                  for _ in range(ctx.repeats(5, 3)))
-        report.value(f"N = {n:4d}: LineTrackingVectorEnv", ours, "env-steps/s")
+        report.value(f"N = {n:4d}: DiffDriveLineVectorEnv", ours, "env-steps/s")
         report.value(f"N = {n:4d}: CartPoleVectorEnv", cart, "env-steps/s")
         report.value(f"N = {n:4d}: bare core rk4_advance", bare, "robot-steps/s",
                      f"same robots, {batch.n_substeps} substeps")
@@ -582,14 +581,14 @@ def bench_tasks(ctx: Context) -> None:
 
 @section("sb3", "SB3 adapter overhead over the raw vector env (N = 1024)")
 def bench_sb3(ctx: Context) -> None:
-    from diffdrive_gym.envs import LineTrackingVectorEnv
-    from diffdrive_gym.sb3 import DiffDriveVecEnv
+    from diffdrive_gym.integrations.sb3 import DiffDriveVecEnv
+    from diffdrive_gym.tasks import DiffDriveLineVectorEnv
 
     report = ctx.report
     budget = 0.3 if ctx.quick else 1.0
     n = 1024
     actions = np.full((n, 2), 0.5, dtype=np.float32)
-    raw = LineTrackingVectorEnv(n)
+    raw = DiffDriveLineVectorEnv(n)
     raw.reset(seed=0)
     adapter = DiffDriveVecEnv(n)
     adapter.seed(0)
@@ -599,7 +598,7 @@ def bench_sb3(ctx: Context) -> None:
         raw_rate.append(rate_per_second(lambda: raw.step(actions), n, budget))
         adapter_rate.append(rate_per_second(lambda: adapter.step(actions), n, budget))
     raw_median, adapter_median = statistics.median(raw_rate), statistics.median(adapter_rate)
-    report.value("LineTrackingVectorEnv.step", raw_median, "env-steps/s")
+    report.value("DiffDriveLineVectorEnv.step", raw_median, "env-steps/s")
     report.value("DiffDriveVecEnv.step (SB3 VecEnv)", adapter_median, "env-steps/s",
                  "episodes end and restart as in training (400-step limit)")
     overhead = raw_median / adapter_median - 1.0
@@ -611,11 +610,11 @@ def bench_sb3(ctx: Context) -> None:
 MEMORY_CODE = """\
 import json, resource, tracemalloc
 import numpy as np
-from diffdrive_gym.envs import LineTrackingVectorEnv
-LineTrackingVectorEnv(1).reset(seed=0)  # imports and loads the compiled kernels
+from diffdrive_gym.tasks import DiffDriveLineVectorEnv
+DiffDriveLineVectorEnv(1).reset(seed=0)  # imports and loads the compiled kernels
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 tracemalloc.start()
-venv = LineTrackingVectorEnv(1024)
+venv = DiffDriveLineVectorEnv(1024)
 venv.reset(seed=0)
 actions = np.full((1024, 2), 0.5, dtype=np.float32)
 for _ in range(450):  # past the 400-step limit: autoresets included
@@ -713,8 +712,8 @@ def bench_export(ctx: Context) -> None:
     import torch
 
     from agents import make_agent
-    from agents.export_onnx import input_feed
-    from agents.policy_weights import load_policy_weights
+    from agents.export.onnx_policy import input_feed
+    from agents.export.policy_weights import load_policy_weights
     from agents.ppo import SHIPPED_ENV_ID, shipped_policy_files
 
     torch.set_num_threads(1)

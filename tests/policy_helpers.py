@@ -4,7 +4,6 @@ script, or untrained with random statistics and an action layer that acts."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +15,7 @@ def train_tiny(directory: Path, env_id: str, extra_yaml: str) -> Path:
     """``scripts/train_ppo.py``'s ``train`` on a 512-step YAML entry for ``env_id`` with
     ``extra_yaml`` (indented entry lines, such as a ``vec_env_wrapper``); the run's
     directory (model.zip, model.json, vecnormalize.pkl)."""
-    if str(REPO / "scripts") not in sys.path:
-        sys.path.insert(0, str(REPO / "scripts"))
-    import train_ppo
+    from diffdrive_zoo import train_ppo
 
     config = directory / "ppo.yml"
     config.write_text(
@@ -39,7 +36,7 @@ def save_untrained(directory: Path, venv, env_id: str, seed: int, action_std: fl
     import torch
     from stable_baselines3 import PPO
 
-    from agents.policy_weights import load_policy_weights
+    from agents.export.policy_weights import load_policy_weights
     from agents.ppo import metadata_path, training_metadata
 
     rng = np.random.default_rng(seed)

@@ -13,7 +13,7 @@ with two departures that keep it usable as a test oracle:
 
 The derivation itself (cells 3-18) is ``scripts/post_method.lagranges_method``, the
 same literal port the benchmark's baseline runs. It shares no code with
-``diffdrive_gym.model`` (which eliminates the constraints by projection instead of
+``diffdrive_gym.simulation.model`` (which eliminates the constraints by projection instead of
 carrying multipliers); only the parameter order (``layout.PARAMETER_NAMES``) is common.
 The motor model is the post's: i' = (V - K phi' - R i) / L and tau = K i.
 """
@@ -22,19 +22,15 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import sys
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import sympy as sp
 from sympy import symbols
 from sympy.physics.mechanics import dynamicsymbols, kinetic_energy
 
-from diffdrive_gym.layout import HUB_FORCE_LAWS, PARAMETER_NAMES
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-import post_method  # noqa: E402 - the literal port of the post's cells 3-18
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS, PARAMETER_NAMES
+from diffdrive_zoo import post_method  # the literal port of the post's cells 3-18
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,7 +41,7 @@ class PostDerivation:
     ``layout.PARAMETER_NAMES`` order)) unless noted; arrays broadcast.
 
     Attributes:
-        hub_force: "seed" (r*tau at the hubs, the post) or "wheel" (tau/r).
+        hub_force: "post" (r*tau at the hubs, the post) or "wheel" (tau/r).
         mass_matrix_full: (13, 13) ``lm.mass_matrix_full`` for unknowns (q', q'', lambda).
         forcing_full: (13,) ``lm.forcing_full``.
         coneqs_matrix: (3, 5) the post's constraint matrix ``c`` of (q, params).
@@ -119,7 +115,7 @@ def constrained_speeds(state: np.ndarray, params: np.ndarray) -> np.ndarray:
     state: (9,) in ``layout.STATE_NAMES`` order; params: (11,).
     The coneqs c q' = 0 are linear in (x', y', theta') given the wheel rates.
     """
-    c = np.array(derivation("seed").coneqs_matrix(*state[:5], *params), dtype=np.float64)
+    c = np.array(derivation("post").coneqs_matrix(*state[:5], *params), dtype=np.float64)
     wheel_rates = state[5:7]
     # c[:, :3] (x', y', theta') + c[:, 3:] (phi1', phi2') = 0
     body_rates = np.linalg.solve(c[:, :3], -c[:, 3:] @ wheel_rates)
@@ -174,5 +170,5 @@ def kinetic_energy_along(states: np.ndarray, params: np.ndarray) -> np.ndarray:
     """
     states = np.atleast_2d(np.asarray(states, dtype=np.float64))
     speeds = np.array([constrained_speeds(s, params) for s in states])
-    energy = derivation("seed").kinetic_energy
+    energy = derivation("post").kinetic_energy
     return np.broadcast_to(energy(*states[:, :5].T, *speeds.T, *params), len(states)).copy()

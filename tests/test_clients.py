@@ -189,7 +189,7 @@ def test_check_env_is_silent(render_mode) -> None:
 
 
 def test_single_env_info_values_are_numpy_and_reason_is_a_named_code(single_env) -> None:
-    from diffdrive_gym.envs import TERMINATION_REASONS
+    from diffdrive_gym.tasks import TERMINATION_REASONS
 
     assert isinstance(TERMINATION_REASONS, tuple)
     assert all(isinstance(name, str) and name for name in TERMINATION_REASONS)
@@ -279,7 +279,7 @@ def test_native_equals_sync_equals_async_bitwise(autoreset_mode) -> None:
 
 @pytest.mark.parametrize("autoreset_mode", MODES, ids=lambda m: m.name)
 def test_native_vector_infos_are_masked_numpy_arrays(autoreset_mode) -> None:
-    from diffdrive_gym.envs import TERMINATION_REASONS
+    from diffdrive_gym.tasks import TERMINATION_REASONS
 
     env = make_vector(autoreset_mode=autoreset_mode)
     for t, (*_, infos) in enumerate(run_episode_ends(env, random_actions(40, N_ENVS),
@@ -529,7 +529,7 @@ def test_torchrl_gym_wrapper_of_native_disabled() -> None:
 
 
 def sb3_adapter(n_envs: int = N_ENVS, **kwargs):
-    from diffdrive_gym.sb3 import DiffDriveVecEnv
+    from diffdrive_gym.integrations.sb3 import DiffDriveVecEnv
 
     venv = DiffDriveVecEnv(n_envs, **{**SHORT, "max_episode_steps": MAX_STEPS, **kwargs})
     venv.seed(SEED)

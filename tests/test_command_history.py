@@ -1,4 +1,4 @@
-"""A policy's command history (``diffdrive_gym.command_history``): the SB3 wrapper that
+"""A policy's command history (``diffdrive_gym.integrations.command_history``): the SB3 wrapper that
 training uses, the agent that runs the trained policy, and the training script's
 ``vec_env_wrapper`` (RL Zoo's key), against the env's own record of what was commanded.
 """
@@ -6,7 +6,6 @@ training uses, the agent that runs the trained policy, and the training script's
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -18,9 +17,9 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 from agents.ppo import PPOAgent, metadata_path, read_command_history, training_metadata
-from diffdrive_gym.command_history import MAX_LENGTH, CommandBuffer
-from diffdrive_gym.envs import OBSERVATION_NAMES
-from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+from diffdrive_gym.integrations.command_history import MAX_LENGTH, CommandBuffer
+from diffdrive_gym.integrations.sb3 import CommandHistory, DiffDriveVecEnv
+from diffdrive_gym.tasks import OBSERVATION_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "DiffDriveLine-v1"
@@ -130,7 +129,7 @@ def test_buffer_clips_and_shifts() -> None:
 def history_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """train_ppo.train on a YAML entry with RL Zoo's vec_env_wrapper, a tiny budget."""
     return train_tiny(tmp_path_factory.mktemp("history"), ENV_ID,
-                      "  vec_env_wrapper:\n    - diffdrive_gym.sb3.CommandHistory:\n"
+                      "  vec_env_wrapper:\n    - diffdrive_gym.integrations.sb3.CommandHistory:\n"
                       "        length: 3\n")
 
 
@@ -168,14 +167,13 @@ def test_training_metadata_without_a_history_says_zero() -> None:
 
 @pytest.mark.parametrize("bad, match", [
     ("nope.Wrapper", "not an importable"),
-    ("diffdrive_gym.sb3.DiffDriveVecEnv.nothing", "not an importable"),
+    ("diffdrive_gym.integrations.sb3.DiffDriveVecEnv.nothing", "not an importable"),
     ("numpy.ndarray", "not an importable"),
     ({"a.B": {}, "c.D": {}}, "must be"),
     (3, "must be"),
 ])
 def test_bad_vec_env_wrappers_are_refused(bad, match) -> None:
-    sys.path.insert(0, str(REPO / "scripts"))
-    from train_ppo import vec_env_wrappers
+    from diffdrive_zoo.train_ppo import vec_env_wrappers
 
     with pytest.raises(ValueError, match=match):
         vec_env_wrappers(bad)

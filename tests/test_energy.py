@@ -62,7 +62,7 @@ def test_wheel_law_conserves_energy(t_check: float) -> None:
 
 @pytest.mark.parametrize("t_check", CHECKPOINTS)
 def test_seed_law_does_not_conserve_energy(t_check: float) -> None:
-    """Under hub_force="seed" (the post's r * tau) the books are off by a factor 1/r^2.
+    """Under hub_force="post" (the post's r * tau) the books are off by a factor 1/r^2.
 
     The post applies the force r * tau at the hub, a torque times a length (N m^2), not a
     force. Its generalized force on a wheel becomes (r * K i) * r = r^2 K i, so the
@@ -70,10 +70,10 @@ def test_seed_law_does_not_conserve_energy(t_check: float) -> None:
     its back-EMF: with r = 0.15 m only 2.25 % of the energy that leaves the circuits
     reaches the robot, and the rest disappears. That is why the default law is "wheel"
     (tau / r, the force a torque tau on a wheel of radius r exerts on the ground, the
-    correction the post's upstream notebook later made), and "seed" is kept only to
+    correction the post's upstream notebook later made), and "post" is kept only to
     reproduce the post's figures.
     """
-    books = energy_books("seed", t_check)
+    books = energy_books("post", t_check)
     delivered = books["electrical"] - books["resistive"] - books["magnetic"]
     spent = books["resistive"] + books["magnetic"] + books["kinetic"]
     residual = (books["electrical"] - spent) / books["electrical"]

@@ -25,9 +25,10 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import diffdrive_gym
-from diffdrive_gym.envs import LineTrackingEnv, LineTrackingVectorEnv
-from diffdrive_gym.envs.task import OBSERVATION_NAMES
+from diffdrive_gym import simulate
 from diffdrive_gym.registration import ENVS
+from diffdrive_gym.tasks import DiffDriveLineEnv, DiffDriveLineVectorEnv
+from diffdrive_gym.tasks.line.task import OBSERVATION_NAMES
 
 ENV_ID = "DiffDriveLine-v0"
 INFO_KEYS = {"pose", "cross_track_error", "heading_error", "motor_constants", "speed"}
@@ -38,8 +39,8 @@ STRAIGHT = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.0, 0.0)}
 
 
 @pytest.mark.parametrize("make", [
-    pytest.param(lambda: LineTrackingEnv(), id="class"),
-    pytest.param(lambda: LineTrackingEnv(params={"d": 0.1}, hub_force="seed"), id="d_seed"),
+    pytest.param(lambda: DiffDriveLineEnv(), id="class"),
+    pytest.param(lambda: DiffDriveLineEnv(params={"d": 0.1}, hub_force="post"), id="d_seed"),
     *(pytest.param(lambda env_id=env_id: gym.make(env_id).unwrapped, id=env_id)
       for env_id in ENVS),
 ])
@@ -55,7 +56,7 @@ def test_gymnasium_env_checker_passes_without_warnings(make) -> None:
 
 
 @pytest.mark.parametrize("make", [
-    pytest.param(lambda: LineTrackingEnv(), id="class"),
+    pytest.param(lambda: DiffDriveLineEnv(), id="class"),
     *(pytest.param(lambda env_id=env_id: gym.make(env_id).unwrapped, id=env_id)
       for env_id in ENVS),
 ])
@@ -126,12 +127,12 @@ def test_make_and_make_vec_from_a_clean_process(env_id: str, imports: str) -> No
     """By id after ``import diffdrive_gym`` and by ``"diffdrive_gym:id"`` with no import."""
     out = run_clean(TRUNCATION_PROBE.format(imports=imports, env_id=env_id,
                                             straight=repr(STRAIGHT)))
-    assert out["single_type"] == "LineTrackingEnv"
+    assert out["single_type"] == "DiffDriveLineEnv"
     assert out["single_spec_steps"] == 400
-    assert out["single_entry_point"] == "diffdrive_gym.envs:LineTrackingEnv"
-    assert out["vector_entry_point"] == "diffdrive_gym.envs:LineTrackingVectorEnv"
+    assert out["single_entry_point"] == "diffdrive_gym.tasks.line.env:DiffDriveLineEnv"
+    assert out["vector_entry_point"] == "diffdrive_gym.tasks.line.env:DiffDriveLineVectorEnv"
     assert out["single_end"] == [400, False, True]
-    assert out["vector_type"] == "LineTrackingVectorEnv"  # native, not SyncVectorEnv
+    assert out["vector_type"] == "DiffDriveLineVectorEnv"  # native, not SyncVectorEnv
     assert out["vector_module"].startswith("diffdrive_gym.")
     assert out["vector_spec_steps"] == 400
     assert out["vector_num_envs"] == 8
@@ -148,17 +149,33 @@ def test_registration_is_idempotent() -> None:
     assert spec.max_episode_steps == 400
 
 
+def test_the_older_seed_spelling_of_the_post_law_still_works_with_a_warning() -> None:
+    """``hub_force="seed"`` was the post's law before it was named ``"post"``: the env,
+    ``simulate`` and the agents take it, warn, and run exactly the post's law."""
+    from agents import make_agent
+
+    with pytest.warns(DeprecationWarning, match="hub_force='seed' is deprecated"):
+        env = gym.make(ENV_ID, hub_force="seed")
+    assert env.unwrapped.hub_force == "post"
+    with pytest.warns(DeprecationWarning):
+        old = simulate((24.0, 20.0), 1.0, hub_force="seed")
+    new = simulate((24.0, 20.0), 1.0, hub_force="post")
+    assert old.hub_force == "post" and np.array_equal(old.states, new.states)
+    with pytest.warns(DeprecationWarning):
+        assert make_agent("lqr", hub_force="seed").settings.hub_force == "post"
+
+
 def test_make_kwargs_reach_the_env() -> None:
-    env = gym.make(ENV_ID, params={"K1": 1.0, "d": 0.05}, v_ref=1.5, hub_force="seed",
+    env = gym.make(ENV_ID, params={"K1": 1.0, "d": 0.05}, v_ref=1.5, hub_force="post",
                    max_episode_steps=7)
     assert env.unwrapped.task.v_ref == 1.5
     assert env.unwrapped.batch.params_nominal.d == 0.05
-    assert env.unwrapped.batch.hub_force == "seed"
+    assert env.unwrapped.batch.hub_force == "post"
     env.reset(seed=0, options=STRAIGHT)
     ends = [env.step(np.zeros(2, np.float32))[3] for _ in range(7)]
     assert ends == [False] * 6 + [True]
     venv = gym.make_vec(ENV_ID, num_envs=3, v_ref=1.5, max_episode_steps=7)
-    assert isinstance(venv, LineTrackingVectorEnv)
+    assert isinstance(venv, DiffDriveLineVectorEnv)
     assert venv.task.v_ref == 1.5 and venv.max_episode_steps == 7
 
 
@@ -166,18 +183,18 @@ def test_make_kwargs_reach_the_env() -> None:
 
 
 def test_spaces_and_metadata() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     space = env.observation_space
     assert space.dtype == np.float32 and space.shape == (len(OBSERVATION_NAMES),)
     assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
     assert env.metadata["render_fps"] == pytest.approx(20.0)
-    assert LineTrackingEnv(control_dt=0.02).metadata["render_fps"] == pytest.approx(50.0)
+    assert DiffDriveLineEnv(control_dt=0.02).metadata["render_fps"] == pytest.approx(50.0)
     assert set(env.metadata["render_modes"]) == {"human", "rgb_array"}
 
 
 def test_info_on_reset_and_step() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     options = {"motor_constants": (1.02, 0.97), "initial_pose": (1.0, 0.25, 0.1)}
     obs, info = env.reset(seed=0, options=options)
     assert INFO_KEYS <= set(info)
@@ -197,7 +214,7 @@ def test_info_on_reset_and_step() -> None:
 
 
 def test_default_start_is_randomised_within_the_documented_ranges() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     constants, offsets, headings = [], [], []
     for seed in range(40):
         obs, info = env.reset(seed=seed)
@@ -213,7 +230,7 @@ def test_default_start_is_randomised_within_the_documented_ranges() -> None:
 
 
 def test_terminates_off_the_line_and_says_why() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0, options={"motor_constants": (1.0, 1.0), "initial_pose": (0, 1.95, 0.3)})
     for _ in range(100):
         _, _, terminated, truncated, info = env.step(np.array([0.5, 0.5], np.float32))
@@ -225,7 +242,7 @@ def test_terminates_off_the_line_and_says_why() -> None:
 
 
 def test_terminates_on_a_large_heading_error() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0, options=STRAIGHT)
     for _ in range(100):
         _, _, terminated, _, info = env.step(np.array([-0.6, 0.6], np.float32))  # spin left
@@ -238,15 +255,15 @@ def test_terminates_on_a_large_heading_error() -> None:
 # ------------------------------------------------------------------------ bad inputs
 
 
-def snapshot(env: LineTrackingEnv) -> tuple[np.ndarray, ...]:
+def snapshot(env: DiffDriveLineEnv) -> tuple[np.ndarray, ...]:
     batch = env.batch
     return (batch.states.copy(), batch.params.copy(), batch.memory.copy(), batch.obs.copy(),
             batch.errors.copy(), batch.status.copy(), batch.reward.copy())
 
 
-def twin_envs() -> tuple[LineTrackingEnv, LineTrackingEnv]:
+def twin_envs() -> tuple[DiffDriveLineEnv, DiffDriveLineEnv]:
     """Two envs in the same state, a few steps into an episode."""
-    envs = (LineTrackingEnv(), LineTrackingEnv())
+    envs = (DiffDriveLineEnv(), DiffDriveLineEnv())
     for env in envs:
         env.reset(seed=5)
         for _ in range(3):
@@ -254,7 +271,7 @@ def twin_envs() -> tuple[LineTrackingEnv, LineTrackingEnv]:
     return envs
 
 
-def assert_same_step(env: LineTrackingEnv, twin: LineTrackingEnv) -> None:
+def assert_same_step(env: DiffDriveLineEnv, twin: DiffDriveLineEnv) -> None:
     action = np.array([0.2, 0.7], np.float32)
     out, expected = env.step(action), twin.step(action)
     np.testing.assert_array_equal(out[0], expected[0])
@@ -379,9 +396,9 @@ BAD_KWARGS = {
 @pytest.mark.parametrize("kwargs, field", BAD_KWARGS.values(), ids=BAD_KWARGS.keys())
 def test_bad_constructor_arguments_raise(kwargs: dict, field: str) -> None:
     with pytest.raises(ValueError, match=field):
-        LineTrackingEnv(**kwargs)
+        DiffDriveLineEnv(**kwargs)
     with pytest.raises(ValueError, match=field):
-        LineTrackingVectorEnv(2, **kwargs)
+        DiffDriveLineVectorEnv(2, **kwargs)
     with pytest.raises(ValueError, match=field):
         gym.make(ENV_ID, **kwargs)
 
@@ -397,4 +414,4 @@ def test_bad_constructor_arguments_raise(kwargs: dict, field: str) -> None:
 ], ids=["zero", "negative", "float", "bool", "string", "steps_zero", "steps_float"])
 def test_bad_vector_arguments_raise(kwargs: dict, field: str) -> None:
     with pytest.raises(ValueError, match=field):
-        LineTrackingVectorEnv(**kwargs)
+        DiffDriveLineVectorEnv(**kwargs)

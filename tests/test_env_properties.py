@@ -25,8 +25,8 @@ from hypothesis import strategies as st
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from diffdrive_gym import RobotParams, simulate
-from diffdrive_gym.envs import TERMINATION_REASONS, LineTrackingEnv
-from diffdrive_gym.layout import STATE_NAMES
+from diffdrive_gym.simulation.layout import STATE_NAMES
+from diffdrive_gym.tasks import TERMINATION_REASONS, DiffDriveLineEnv
 
 ENV_ID = "DiffDriveLine-v0"
 STRAIGHT = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.0, 0.0)}
@@ -39,7 +39,7 @@ STRAIGHT = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.0, 0.0)}
     ((1.0, 1.0), "wheel", 0.0),
     ((0.625, 0.625), "wheel", 0.1),  # exact in float32, so a * 24 is the same number
     ((0.75, -0.25), "wheel", 0.0),
-    ((1.0, 1.0), "seed", 0.0),
+    ((1.0, 1.0), "post", 0.0),
 ])
 def test_env_path_equals_simulate_at_the_control_instants(action, hub_force, d) -> None:
     """options K = (1.0, 0.99), pose (0, 0, 0), constant action a: the env's state after
@@ -59,7 +59,7 @@ def test_env_path_equals_simulate_at_the_control_instants(action, hub_force, d) 
         np.testing.assert_allclose(raw.batch.states[0], expected, rtol=0, atol=1e-9,
                                    err_msg=f"step {k}")
         np.testing.assert_allclose(info["pose"], expected[:3], rtol=0, atol=1e-9)
-    if hub_force == "seed" and action == (1.0, 1.0):
+    if hub_force == "post" and action == (1.0, 1.0):
         # the post's headline: a 1 % weaker motor 2 drifts to y(10 s) = -2.4425 m
         assert raw.batch.states[0, STATE_NAMES.index("y")] == pytest.approx(-2.4425, abs=5e-4)
 
@@ -109,7 +109,7 @@ def check_random_run(robot: dict, hub_force: str, pose: tuple, motor_constants: 
     """Make, reset and step one env; every observation finite and inside the space."""
     with time_limit(5):
         given = (min(motor_constants), max(motor_constants))
-        env = LineTrackingEnv(params=robot, hub_force=hub_force, motor_constant_range=given,
+        env = DiffDriveLineEnv(params=robot, hub_force=hub_force, motor_constant_range=given,
                               motor_constant_bounds=given)
         obs, info = env.reset(seed=0, options={"motor_constants": motor_constants,
                                                "initial_pose": pose})
@@ -131,7 +131,7 @@ def check_random_run(robot: dict, hub_force: str, pose: tuple, motor_constants: 
 
 
 @PROPERTY_SETTINGS
-@given(robot=robots(+1), hub_force=st.sampled_from(["wheel", "seed"]), pose=POSES,
+@given(robot=robots(+1), hub_force=st.sampled_from(["wheel", "post"]), pose=POSES,
        motor_constants=MOTOR_CONSTANTS, actions=ACTIONS)
 def test_observations_stay_finite_and_inside_the_space(robot, hub_force, pose,
                                                       motor_constants, actions) -> None:
@@ -140,7 +140,7 @@ def test_observations_stay_finite_and_inside_the_space(robot, hub_force, pose,
 
 
 @PROPERTY_SETTINGS
-@given(robot=robots(-1), hub_force=st.sampled_from(["wheel", "seed"]), pose=POSES,
+@given(robot=robots(-1), hub_force=st.sampled_from(["wheel", "post"]), pose=POSES,
        motor_constants=MOTOR_CONSTANTS, actions=ACTIONS)
 def test_observations_stay_finite_with_the_centre_of_mass_behind_the_axle(
         robot, hub_force, pose, motor_constants, actions) -> None:
@@ -151,14 +151,14 @@ def test_observations_stay_finite_with_the_centre_of_mass_behind_the_axle(
 
 @pytest.mark.parametrize("params, hub_force", [
     ({"d": -0.3, "r": 0.3, "m_b": 100.0}, "wheel"),
-    ({"d": -0.1}, "seed"),
+    ({"d": -0.1}, "post"),
 ])
 def test_an_unstable_robot_can_be_made_and_stepped(params: dict, hub_force: str) -> None:
     """Regression: with an unstable mode (eigenvalue real part > 0 at a probe state),
     ``core.stable_substeps`` must still return (RK4 cannot, and need not, make a
     physically unstable mode decay)."""
     with time_limit(5):
-        env = LineTrackingEnv(params=params, hub_force=hub_force)
+        env = DiffDriveLineEnv(params=params, hub_force=hub_force)
         obs, _ = env.reset(seed=0, options=STRAIGHT)
         for _ in range(20):
             obs = env.step(np.array([0.9, 0.9], np.float32))[0]
@@ -166,7 +166,7 @@ def test_an_unstable_robot_can_be_made_and_stepped(params: dict, hub_force: str)
 
 
 def test_a_diverging_state_is_held_and_observed_finite() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0, options=STRAIGHT)
     env.step(np.array([0.5, 0.5], np.float32))
     env.batch.states[0, STATE_NAMES.index("phi1_dot")] = 1e300  # forced: overflows in RK4
@@ -182,7 +182,7 @@ def test_a_diverging_state_is_held_and_observed_finite() -> None:
 
 
 def mean_late_reward(action: tuple[float, float], n_steps: int = 120) -> float:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0, options=STRAIGHT)
     rewards = [env.step(np.array(action, np.float32))[1] for _ in range(n_steps)]
     return float(np.mean(rewards[n_steps // 2:]))
@@ -203,10 +203,10 @@ def test_the_reward_is_its_documented_terms_with_the_approach_and_action_rate_te
     weights = dict(track_weight=0.5, track_length=0.01, heading_weight=0.3,
                    approach_weight=0.2, approach_length=0.4, effort_weight=0.1,
                    action_rate_weight=0.35, action_rate_scale=0.2)
-    env = LineTrackingEnv(**weights)
+    env = DiffDriveLineEnv(**weights)
     assert env.reward_names == ("speed", "track", "heading", "approach", "effort",
                                 "action_rate")
-    assert "approach" not in LineTrackingEnv().reward_names
+    assert "approach" not in DiffDriveLineEnv().reward_names
     env.reset(seed=3)
     previous = np.zeros(2)
     for action in actions_for(40, seed=3):
@@ -235,7 +235,7 @@ def test_the_reward_is_its_documented_terms_with_the_approach_and_action_rate_te
 ])
 def test_bad_approach_settings_are_refused(settings: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message.replace("+", r"\+")):
-        LineTrackingEnv(**settings)
+        DiffDriveLineEnv(**settings)
 
 
 # ----------------------------------------------------------------- determinism

@@ -22,8 +22,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from diffdrive_gym.envs import LineTrackingEnv, LineTrackingVectorEnv  # noqa: E402
-from diffdrive_gym.sb3 import DiffDriveVecEnv  # noqa: E402
+from diffdrive_gym.integrations.sb3 import DiffDriveVecEnv  # noqa: E402
+from diffdrive_gym.tasks import DiffDriveLineEnv, DiffDriveLineVectorEnv  # noqa: E402
 
 ENV_ID = "DiffDriveLine-v0"
 HEIGHT, WIDTH = 400, 600
@@ -56,7 +56,7 @@ def test_rgb_array_frames_have_the_right_shape_and_change_as_the_robot_moves() -
 
 
 def test_a_reset_starts_the_picture_afresh() -> None:
-    env = LineTrackingEnv(render_mode="rgb_array")
+    env = DiffDriveLineEnv(render_mode="rgb_array")
     env.reset(seed=0, options=STRAIGHT)
     first = env.render()
     for _ in range(10):
@@ -76,7 +76,7 @@ def test_gymnasium_checker_passes_with_rendering(env_id: str) -> None:
 
 
 def test_render_without_a_render_mode_warns_and_returns_none() -> None:
-    env = LineTrackingEnv()
+    env = DiffDriveLineEnv()
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
@@ -107,14 +107,14 @@ def test_record_video_writes_a_playable_file(tmp_path) -> None:
 
 def test_vector_env_renders_one_frame_per_env() -> None:
     venv = gym.make_vec(ENV_ID, num_envs=3, render_mode="rgb_array")
-    assert isinstance(venv, LineTrackingVectorEnv)
+    assert isinstance(venv, DiffDriveLineVectorEnv)
     assert venv.metadata["render_fps"] == pytest.approx(20.0)
     venv.reset(seed=0, options=[STRAIGHT, {}, {}])
     start = venv.render()
     assert isinstance(start, tuple) and len(start) == 3
     for frame in start:
         assert_frame(frame)
-    single = LineTrackingEnv(render_mode="rgb_array")
+    single = DiffDriveLineEnv(render_mode="rgb_array")
     single.reset(seed=0, options=STRAIGHT)
     np.testing.assert_array_equal(start[0], single.render())  # env 0 = a single env
     assert np.mean(np.any(start[1] != start[0], axis=2)) > 0.001  # env 1 starts elsewhere
@@ -159,7 +159,7 @@ def test_human_mode_runs_headless() -> None:
 
 def test_an_env_that_has_rendered_can_be_pickled() -> None:
     """SubprocVecEnv / deepcopy of a rendering env: the renderer holds pygame objects."""
-    env = LineTrackingEnv(render_mode="rgb_array")
+    env = DiffDriveLineEnv(render_mode="rgb_array")
     env.reset(seed=0, options=STRAIGHT)
     env.step(FORWARD)
     env.render()

@@ -21,12 +21,13 @@ from policy_helpers import save_untrained
 import diffdrive_gym
 from agents import make_agent
 from agents.export import FILES, export
-from agents.export_onnx import input_feed, policy_onnx
-from agents.policy_weights import load_policy_weights
+from agents.export.onnx_policy import input_feed, policy_onnx
+from agents.export.policy_weights import load_policy_weights
 from agents.ppo import SHIPPED_ENV_ID, shipped_policy_files
-from diffdrive_gym import RobotParams, core, simulate
-from diffdrive_gym.export_c import model_header
-from diffdrive_gym.layout import N_PARAMETERS, N_STATES, PARAMETER_NAMES, STATE_NAMES
+from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym.export.model_header import model_header
+from diffdrive_gym.simulation import core
+from diffdrive_gym.simulation.layout import N_PARAMETERS, N_STATES, PARAMETER_NAMES, STATE_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"]
@@ -109,10 +110,10 @@ def lib(exported: Path) -> ctypes.CDLL:
 
 
 @pytest.fixture(scope="module")
-def seed_lib(tmp_path_factory) -> ctypes.CDLL:
-    directory = tmp_path_factory.mktemp("seed")
-    (directory / "diffdrive_model.h").write_text(model_header("seed"))
-    return build_library(directory, "seed", controllers=False)
+def post_lib(tmp_path_factory) -> ctypes.CDLL:
+    directory = tmp_path_factory.mktemp("post")
+    (directory / "diffdrive_model.h").write_text(model_header("post"))
+    return build_library(directory, "post", controllers=False)
 
 
 def random_inputs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,43 +129,43 @@ def random_inputs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
 # ----------------------------------------------------------------------------- the model
 
 
-@pytest.mark.parametrize("hub_force", ["wheel", "seed"])
-def test_c_rhs_equals_numba_kernel(hub_force, lib, seed_lib):
+@pytest.mark.parametrize("hub_force", ["wheel", "post"])
+def test_c_rhs_equals_numba_kernel(hub_force, lib, post_lib):
     states, volts, params = random_inputs(200, seed=1 if hub_force == "wheel" else 2)
     expected = np.empty_like(states)
     core.batch_kernels(hub_force).rhs_batch(states, volts, params, expected)
     got = np.empty_like(states)
-    (lib if hub_force == "wheel" else seed_lib).shim_rhs_batch(states, volts, params,
+    (lib if hub_force == "wheel" else post_lib).shim_rhs_batch(states, volts, params,
                                                                 len(states), got)
     relative = np.abs(got - expected) / np.abs(expected)
     assert np.all(np.abs(params[:, PARAMETER_NAMES.index("d")]) > 0)
     assert relative.max() <= 1e-12, relative.max()
 
 
-def test_c_rk4_equals_simulate_on_the_post_drift_run(seed_lib):
+def test_c_rk4_equals_simulate_on_the_post_drift_run(post_lib):
     params = RobotParams(K2=0.99)
-    traj = simulate((24.0, 24.0), 10.0, params=params, hub_force="seed")
+    traj = simulate((24.0, 24.0), 10.0, params=params, hub_force="post")
     h = float(traj.t[1] - traj.t[0])
     volts = np.array([24.0, 24.0])
     p = params.to_array()
     state = np.zeros(N_STATES)
     states = [state.copy()]
     for _ in range(len(traj.t) - 1):
-        seed_lib.diffdrive_rk4(state, volts, p, h, 1)
+        post_lib.diffdrive_rk4(state, volts, p, h, 1)
         states.append(state.copy())
     states = np.array(states)
     xy = [STATE_NAMES.index("x"), STATE_NAMES.index("y")]
     assert np.abs(states[:, xy] - traj.states[:, xy]).max() <= 1e-9
     assert traj["y"][-1] == pytest.approx(-2.44, abs=0.01)  # the post's drift
     whole = np.zeros(N_STATES)
-    seed_lib.diffdrive_rk4(whole, volts, p, h, len(traj.t) - 1)  # one call, same steps
+    post_lib.diffdrive_rk4(whole, volts, p, h, len(traj.t) - 1)  # one call, same steps
     assert np.abs(whole[xy] - traj.states[-1, xy]).max() <= 1e-9
 
 
-def test_c_stable_substeps_equals_core_rule(lib, seed_lib):
+def test_c_stable_substeps_equals_core_rule(lib, post_lib):
     nominal = RobotParams().to_array()
     checked = 0
-    for library, hub_force in ((lib, "wheel"), (seed_lib, "seed")):
+    for library, hub_force in ((lib, "wheel"), (post_lib, "post")):
         for k1, k2 in ((1.0, 1.0), (0.95, 1.05), (0.5, 2.0)):
             for scale_l, scale_r, d in ((1, 1, 0.0), (0.3, 1, 0.1), (10, 4, -0.1), (1, 0.2, 0.3)):
                 row = nominal.copy()
@@ -229,11 +230,11 @@ def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0
     residual policy) and the command history (if it has one) of the network's outputs;
     and the LQR's commands alone (n_envs * n_steps, 2), None for a plain policy."""
     from agents.residual import compose
-    from diffdrive_gym.command_history import CommandBuffer
-    from diffdrive_gym.envs import LineTrackingVectorEnv
+    from diffdrive_gym.integrations.command_history import CommandBuffer
+    from diffdrive_gym.tasks import DiffDriveLineVectorEnv
 
     weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
-    venv = LineTrackingVectorEnv(n_envs)
+    venv = DiffDriveLineVectorEnv(n_envs)
     obs, _ = venv.reset(seed=seed)
     bases = ([make_agent("lqr", env=venv) for _ in range(n_envs)]
              if weights.residual_scale else [])
@@ -387,21 +388,21 @@ def test_example_builds_warning_free_and_matches_the_python_episode(exported):
     assert "17 RK4 substeps" in output  # the env's count (core.stable_substeps)
 
 
-def test_seed_law_export_matches_its_python_episode(tmp_path, seed_lib):
-    """--hub-force seed: the model, the LQR design and example.c all follow the law."""
-    export(tmp_path / "seed", hub_force="seed")
-    rows, output = run_example(tmp_path / "seed")
-    assert "hub_force seed" in output
-    assert np.abs(rows[:, 2] - python_episode("lqr", "seed")).max() <= 1e-6
-    # The shipped policy was trained on the "wheel" law; under "seed" (wheel-speed time
+def test_post_law_export_matches_its_python_episode(tmp_path, post_lib):
+    """--hub-force post: the model, the LQR design and example.c all follow the law."""
+    export(tmp_path / "post", hub_force="post")
+    rows, output = run_example(tmp_path / "post")
+    assert "hub_force post" in output
+    assert np.abs(rows[:, 2] - python_episode("lqr", "post")).max() <= 1e-6
+    # The shipped policy was trained on the "wheel" law; under "post" (wheel-speed time
     # constants of 0.5 s and 1.4 s instead of 0.03 s) its closed loop can amplify the
     # float32 rounding differences between C and torch (<= 2e-7 per action): with the
-    # current policy (a residual on the seed-law LQR here) 1.6e-8 m at 1 s and 5.4e-8 m
+    # current policy (a residual on the post-law LQR here) 1.6e-8 m at 1 s and 5.4e-8 m
     # over the 20 s; an earlier one, which wove off the line under this law, reached a
     # millimetre by 6 s. So the PPO column is compared tightly over the first second
     # (where the two laws' trajectories are centimetres apart) and loosely over 4 s, and
     # the LQR column, designed for the law, checks the export exactly.
-    python = python_episode("ppo", "seed", may_end=True)
+    python = python_episode("ppo", "post", may_end=True)
     assert np.abs(rows[:2, 1] - python[:2]).max() <= 1e-6
     assert np.abs(rows[:5, 1] - python[:5]).max() <= 1e-4
 
@@ -413,7 +414,7 @@ def test_any_ppo_policy_file_relu_or_tanh(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from agents.export_c import ppo_source
+    from agents.export.controllers_header import ppo_source
     from agents.ppo import PPOAgent
 
     torch.set_num_threads(1)
@@ -484,10 +485,10 @@ def test_policy_with_a_command_history_in_c_and_onnx(tmp_path):
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.export_c import ppo_source
+    from agents.export.controllers_header import ppo_source
     from agents.ppo import PPOAgent
-    from diffdrive_gym.command_history import CommandBuffer
-    from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+    from diffdrive_gym.integrations.command_history import CommandBuffer
+    from diffdrive_gym.integrations.sb3 import CommandHistory, DiffDriveVecEnv
 
     torch.set_num_threads(1)
     venv = VecNormalize(CommandHistory(DiffDriveVecEnv(1, env_id=SHIPPED_ENV_ID), 3))
@@ -529,10 +530,10 @@ def test_residual_policy_in_c_and_onnx(tmp_path):
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.export_c import controllers_header
+    from agents.export.controllers_header import controllers_header
     from agents.ppo import PPOAgent
     from agents.residual_wrapper import LQRResidual
-    from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+    from diffdrive_gym.integrations.sb3 import CommandHistory, DiffDriveVecEnv
 
     torch.set_num_threads(1)
     venv = VecNormalize(CommandHistory(LQRResidual(

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import diffdrive_gym  # noqa: F401
-from diffdrive_gym.codegen import kernel
-from diffdrive_gym.envs import ObservationTerm, RewardTerm, TerminationTerm
-from diffdrive_gym.envs.slots import ERR_SPEED
-from diffdrive_gym.layout import P_R, P_W, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.engine.slots import ERR_SPEED
+from diffdrive_gym.engine.terms import ObservationTerm, RewardTerm, TerminationTerm
+from diffdrive_gym.simulation.codegen import kernel
+from diffdrive_gym.simulation.layout import P_R, P_W, S_PHI1_DOT, S_PHI2_DOT
 
 
 @kernel()

@@ -11,9 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from diffdrive_gym import RobotParams, core
-from diffdrive_gym.layout import HUB_FORCE_LAWS, STATE_NAMES
-from diffdrive_gym.linearize import _load, jacobians, linearize, operating_point
+from diffdrive_gym import RobotParams
+from diffdrive_gym.simulation import core
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS, STATE_NAMES
+from diffdrive_gym.simulation.linearize import _load, jacobians, linearize, operating_point
 
 RELATIVE_TOLERANCE = 1e-6
 VOLT_STEP = 1e-4  # V, central-difference step for B
@@ -109,7 +110,7 @@ def test_linearize_is_cached_in_memory_and_on_disk(tmp_path) -> None:
     first = linearize(hub_force="wheel", v_ref=2.0)
     assert linearize(RobotParams(), "wheel", 2) is first
     assert not first.A.flags.writeable
-    from diffdrive_gym.linearize import _cache_path
+    from diffdrive_gym.simulation.linearize import _cache_path
 
     cached = _load(_cache_path(RobotParams(), "wheel", 2.0))
     assert cached is not None

@@ -12,8 +12,9 @@ import numpy as np
 import post_reference
 import pytest
 
-from diffdrive_gym import RobotParams, codegen, core, model
-from diffdrive_gym.layout import HUB_FORCE_LAWS, PARAMETER_NAMES
+from diffdrive_gym import RobotParams
+from diffdrive_gym.simulation import codegen, core, model
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS, PARAMETER_NAMES
 
 N_SAMPLES = 150
 RELATIVE_TOLERANCE = 1e-9
@@ -83,7 +84,7 @@ def test_kernel_equals_post_lagranges_method(hub_force: str) -> None:
 def test_hub_force_laws_differ_by_their_force() -> None:
     """Same state, two laws: the wheel accelerations differ, kinematics and circuits do not."""
     states, volts, params = random_batch(seed=7, n=10)
-    seed_rhs = kernel_rhs("seed", states, volts, params)
+    seed_rhs = kernel_rhs("post", states, volts, params)
     wheel_rhs = kernel_rhs("wheel", states, volts, params)
     np.testing.assert_array_equal(seed_rhs[:, :5], wheel_rhs[:, :5])
     np.testing.assert_allclose(seed_rhs[:, 7:], wheel_rhs[:, 7:], rtol=1e-14)

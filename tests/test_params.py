@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from diffdrive_gym import RobotParams
-from diffdrive_gym.layout import PARAMETER_NAMES
+from diffdrive_gym.simulation.layout import PARAMETER_NAMES
 
 POST_VALUES = {"Izz": 5.0, "t_w": 0.15, "m_w": 2.0, "r": 0.15, "m_b": 50.0, "w": 0.6,
                "d": 0.0, "R": 0.05, "L": 1e-4, "K1": 1.0, "K2": 1.0}

@@ -16,8 +16,6 @@
 from __future__ import annotations
 
 import pickle
-import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -27,10 +25,9 @@ from test_clients import assert_infos_equal, random_actions, run_episode_ends
 
 import diffdrive_gym  # noqa: F401  (registers the env ids)
 from agents import make_agent
-from diffdrive_gym import RobotParams, paths, simulate
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-import evaluate  # noqa: E402  (scripts/evaluate.py)
+from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym.tasks.path import geometry as paths
+from diffdrive_zoo import evaluate
 
 ENV_ID = "DiffDrivePath-v0"
 SHORT = dict(max_cross_track=0.4, start_offset=0.3, max_heading_error=0.8, start_heading=0.3)
@@ -289,7 +286,7 @@ def test_pure_pursuit_holds_the_line_task() -> None:
 
 def test_agents_read_the_preview_where_the_env_measures_it(path_env) -> None:
     from agents.base import CURVATURE_PREVIEW, EnvSettings, curvature_ahead, decode
-    from diffdrive_gym.envs.path_task import PREVIEW_DISTANCES
+    from diffdrive_gym.tasks.path.task import PREVIEW_DISTANCES
 
     assert tuple(d for _, d in CURVATURE_PREVIEW) == (0.0, *PREVIEW_DISTANCES)
     names = path_env.unwrapped.observation_names

@@ -19,10 +19,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from diffdrive_gym import paths as P
-from diffdrive_gym.envs.references import LINE_HEADING, LINE_X, LINE_Y, line_errors, wrap_angle
-from diffdrive_gym.envs.slots import ERR_CROSS_TRACK, ERR_HEADING, N_ERRORS, N_MEMORY
-from diffdrive_gym.envs.task import LineTask
+from diffdrive_gym.engine.reference import wrap_angle
+from diffdrive_gym.engine.slots import ERR_CROSS_TRACK, ERR_HEADING, N_ERRORS, N_MEMORY
+from diffdrive_gym.tasks.line.reference import LINE_HEADING, LINE_X, LINE_Y, line_errors
+from diffdrive_gym.tasks.line.task import LineTask
+from diffdrive_gym.tasks.path import geometry as P
 
 DERANDOMIZED = settings(derandomize=True, max_examples=25, deadline=None, database=None)
 

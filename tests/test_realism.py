@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import diffdrive_gym  # noqa: F401
-from diffdrive_gym.envs import LineTrackingEnv, LineTrackingVectorEnv
-from diffdrive_gym.envs.slots import MEM_DELAY
-from diffdrive_gym.envs.task import CROSS_TRACK_SCALE, CURRENT_SCALE, LOW_COST_ROBOT
-from diffdrive_gym.layout import PARAMETER_NAMES, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.engine.slots import MEM_DELAY
+from diffdrive_gym.simulation.layout import PARAMETER_NAMES, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.tasks import DiffDriveLineEnv, DiffDriveLineVectorEnv
+from diffdrive_gym.tasks.tracking.task import CROSS_TRACK_SCALE, CURRENT_SCALE, LOW_COST_ROBOT
 
 RANDOMIZED = "DiffDriveLineRandomized-v1"
 AT_REST = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.3, 0.1)}
@@ -67,7 +67,7 @@ def test_single_env_equals_the_vector_env_row_by_row() -> None:
 
 
 def test_drawn_parameters_lie_within_their_ranges_and_spread() -> None:
-    venv = LineTrackingVectorEnv(64, **LOW_COST_ROBOT)
+    venv = DiffDriveLineVectorEnv(64, **LOW_COST_ROBOT)
     venv.reset(seed=0)
     params = venv.batch.params
     for name, (lo, hi) in LOW_COST_ROBOT["param_ranges"].items():
@@ -91,7 +91,7 @@ def test_drawn_parameters_lie_within_their_ranges_and_spread() -> None:
 def test_noise_has_the_requested_statistics(quantity: str, std: float, decode) -> None:
     """At rest (zero volts) the true currents and wheel rates are exactly 0, so each
     measurement minus the truth is one noise sample."""
-    env = LineTrackingEnv(observation_noise={quantity: std})
+    env = DiffDriveLineEnv(observation_noise={quantity: std})
     obs, info = env.reset(seed=5, options=AT_REST)
     samples = [decode(obs, info)]
     for _ in range(3000):
@@ -104,8 +104,8 @@ def test_noise_has_the_requested_statistics(quantity: str, std: float, decode) -
 
 
 def test_the_integral_and_speed_come_from_the_measurements() -> None:
-    noisy = LineTrackingEnv(observation_noise={"cross_track_error": 0.05, "wheel_rates": 0.5})
-    clean = LineTrackingEnv()
+    noisy = DiffDriveLineEnv(observation_noise={"cross_track_error": 0.05, "wheel_rates": 0.5})
+    clean = DiffDriveLineEnv()
     a, _ = rollout(noisy, seed=3, n_steps=40)
     b, _ = rollout(clean, seed=3, n_steps=40)
     np.testing.assert_array_equal(a[:, 9:11], b[:, 9:11])  # commanded actions: same
@@ -119,7 +119,7 @@ def test_the_integral_and_speed_come_from_the_measurements() -> None:
 
 @pytest.mark.parametrize("delay", [1, 2, 3])
 def test_a_delayed_action_moves_the_robot_exactly_k_steps_later(delay: int) -> None:
-    delayed, direct = LineTrackingEnv(action_delay=delay), LineTrackingEnv()
+    delayed, direct = DiffDriveLineEnv(action_delay=delay), DiffDriveLineEnv()
     delayed.reset(seed=0, options=AT_REST)
     direct.reset(seed=0, options=AT_REST)
     rng = np.random.default_rng(1)
@@ -134,7 +134,7 @@ def test_a_delayed_action_moves_the_robot_exactly_k_steps_later(delay: int) -> N
 
 def test_encoder_rates_are_whole_counts_per_control_step() -> None:
     ticks = 512
-    env = LineTrackingEnv(encoder_resolution=ticks)
+    env = DiffDriveLineEnv(encoder_resolution=ticks)
     env.reset(seed=0, options=AT_REST)
     true_rates, measured = [], []
     for _ in range(40):
@@ -162,4 +162,4 @@ def test_encoder_rates_are_whole_counts_per_control_step() -> None:
 ])
 def test_bad_realism_settings_raise(kwargs: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
-        LineTrackingEnv(**kwargs)
+        DiffDriveLineEnv(**kwargs)

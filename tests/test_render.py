@@ -16,8 +16,8 @@ import pygame  # noqa: E402
 import pytest  # noqa: E402
 from gymnasium.error import DependencyNotInstalled  # noqa: E402
 
-from diffdrive_gym import render  # noqa: E402
 from diffdrive_gym.render import Renderer, Window, tile_frames  # noqa: E402
+from diffdrive_gym.render import renderer as render  # noqa: E402
 
 W, R = 0.6, 0.15  # m, the post's half wheel base and wheel radius
 PPM = 80.0  # pixels per metre (the default)

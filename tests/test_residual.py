@@ -20,8 +20,8 @@ from agents import make_agent
 from agents.ppo import PPOAgent, metadata_path, read_residual, training_metadata
 from agents.residual import MAX_SCALE, check_residual, compose
 from agents.residual_wrapper import LQRResidual
-from diffdrive_gym.envs import OBSERVATION_NAMES
-from diffdrive_gym.sb3 import CommandHistory, DiffDriveVecEnv
+from diffdrive_gym.integrations.sb3 import CommandHistory, DiffDriveVecEnv
+from diffdrive_gym.tasks import OBSERVATION_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "DiffDriveLineRandomized-v1"  # noise, latency and robot spread: all of it matters
@@ -154,7 +154,7 @@ def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return train_tiny(tmp_path_factory.mktemp("residual"), ENV_ID,
                       "  policy_kwargs: \"dict(log_std_init=0.0)\"\n"
                       "  vec_env_wrapper:\n    - agents.residual_wrapper.LQRResidual:\n"
-                      "        scale: 0.5\n    - diffdrive_gym.sb3.CommandHistory:\n"
+                      "        scale: 0.5\n    - diffdrive_gym.integrations.sb3.CommandHistory:\n"
                       "        length: 2\n")
 
 

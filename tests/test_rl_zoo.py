@@ -9,6 +9,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+from diffdrive_zoo.train_ppo import DEFAULT_CONFIG
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -20,7 +22,7 @@ def test_rl_zoo_trains_from_the_committed_hyperparameters(tmp_path: Path) -> Non
     env_id = "DiffDriveLineRandomized-v1"
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id,
                "--gym-packages", "diffdrive_gym", "--conf-file",
-               str(REPO / "hyperparams" / "ppo.yml"), "-n", "2048", "--seed", "0",
+               str(DEFAULT_CONFIG), "-n", "2048", "--seed", "0",
                "--log-folder", str(tmp_path), "--eval-freq", "-1", "--n-eval-envs", "1",
                "--hyperparams", "n_envs:4", "n_steps:256", "batch_size:256"]
     result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path,

@@ -13,13 +13,13 @@ import pytest
 
 import agents
 from agents import AGENT_NAMES, OPTIONAL_AGENTS, agent_class
-from diffdrive_gym import rllib as drl
+from diffdrive_gym.integrations import rllib as drl
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def test_importing_agents_and_the_glue_does_not_import_ray() -> None:
-    code = ("import sys, agents, diffdrive_gym.rllib, agents.base; "
+    code = ("import sys, agents, diffdrive_gym.integrations.rllib, agents.base; "
             "assert 'ray' not in sys.modules, 'ray imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=REPO)
 

@@ -7,9 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from tests.test_scripts_post import PNG_MAGIC, load_script
-
-robustness = load_script("robustness")
+from diffdrive_zoo import robustness
+from tests.test_scripts_post import PNG_MAGIC
 
 
 def test_episode_metrics_on_a_known_episode() -> None:

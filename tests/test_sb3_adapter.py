@@ -18,8 +18,8 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-from diffdrive_gym.envs import LineTrackingEnv
-from diffdrive_gym.sb3 import DiffDriveVecEnv
+from diffdrive_gym.integrations.sb3 import DiffDriveVecEnv
+from diffdrive_gym.tasks import DiffDriveLineEnv
 
 ENV_ID = "DiffDriveLine-v0"
 SHORT = dict(max_cross_track=0.4, start_offset=0.3, max_heading_error=0.8, start_heading=0.3)
@@ -101,7 +101,7 @@ def test_termination_on_the_time_limit_step_is_not_a_time_limit_truncation() -> 
     must not be marked truncated (DummyVecEnv: truncated and not terminated)."""
     options = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.2, 0.3)}
     forward = np.array([0.5, 0.5], np.float32)
-    probe = LineTrackingEnv(**SHORT)
+    probe = DiffDriveLineEnv(**SHORT)
     probe.reset(seed=0, options=options)
     last_step = next(k for k in range(1, 200) if probe.step(forward)[2])
     venv = DiffDriveVecEnv(2, max_episode_steps=last_step, **SHORT)

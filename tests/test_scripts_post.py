@@ -2,12 +2,11 @@
 
 ``scripts/post_method.py`` is the post's own method (LagrangesMethod with multipliers,
 d = 0, lambdify, odeint) and the baseline of ``scripts/benchmark.py``; agreeing with
-``simulate(..., hub_force="seed")`` checks the port against our model and vice versa.
+``simulate(..., hub_force="post")`` checks the port against our model and vice versa.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 import subprocess
@@ -23,26 +22,25 @@ from diffdrive_gym import RobotParams, simulate
 REPO_ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = REPO_ROOT / "scripts"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-POST_DRIFT = -2.4425  # m, y(10 s), seed law, K2 = 0.99, 24/24 V (both methods agree)
+POST_DRIFT = -2.4425  # m, y(10 s), post law, K2 = 0.99, 24/24 V (both methods agree)
 
 
-def load_script(name: str) -> ModuleType:
-    """Import scripts/<name>.py as module ``scripts_<name>`` (scripts/ is not a package)."""
-    if str(SCRIPTS) not in sys.path:
-        sys.path.insert(0, str(SCRIPTS))  # the scripts import their siblings by name
-    module_name = f"scripts_{name}"
-    if module_name in sys.modules:
-        return sys.modules[module_name]
-    spec = importlib.util.spec_from_file_location(module_name, SCRIPTS / f"{name}.py")
+def load_benchmark() -> ModuleType:
+    """scripts/benchmark.py as a module (the repo's benchmark is not part of the package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("benchmark_script", SCRIPTS / "benchmark.py")
     module = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = module
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
 
 
 @pytest.fixture(scope="module")
 def post_method() -> ModuleType:
-    return load_script("post_method")
+    from diffdrive_zoo import post_method
+
+    return post_method
 
 
 @pytest.fixture(scope="module")
@@ -65,9 +63,9 @@ def test_reproduce_post_writes_plots_and_prints_the_drift(tmp_path: Path) -> Non
         data = (tmp_path / name).read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000, name
     drifts = dict(re.findall(r"K2 = 0\.99, hub_force=(\w+): ([-+]\d+\.\d+) m", done.stdout))
-    assert set(drifts) == {"seed", "wheel"}, done.stdout
-    assert float(drifts["seed"]) == pytest.approx(POST_DRIFT, abs=5e-4)  # the post's "2.5 m"
-    assert float(drifts["wheel"]) < float(drifts["seed"])  # tau/r: faster, drifts further
+    assert set(drifts) == {"post", "wheel"}, done.stdout
+    assert float(drifts["post"]) == pytest.approx(POST_DRIFT, abs=5e-4)  # the post's "2.5 m"
+    assert float(drifts["wheel"]) < float(drifts["post"])  # tau/r: faster, drifts further
     table = [line.split() for line in done.stdout.splitlines()
              if line.split()[:1] in (["circle"], ["straight"], ["drift"])]
     assert len(table) == 6  # 3 experiments x 2 laws
@@ -76,12 +74,13 @@ def test_reproduce_post_writes_plots_and_prints_the_drift(tmp_path: Path) -> Non
 
 
 def test_reproduce_post_table_without_plots(tmp_path: Path) -> None:
-    reproduce = load_script("reproduce_post")
+    from diffdrive_zoo import reproduce_post as reproduce
+
     rows = reproduce.summary_rows(reproduce.run_all())
     by_case = {(row["experiment"], row["law"]): row for row in rows}
     assert len(by_case) == 6
-    assert by_case[("drift", "seed")]["drift_10s"] == pytest.approx(POST_DRIFT, abs=5e-4)
-    for law in ("seed", "wheel"):
+    assert by_case[("drift", "post")]["drift_10s"] == pytest.approx(POST_DRIFT, abs=5e-4)
+    for law in ("post", "wheel"):
         assert abs(by_case[("straight", law)]["y"]) < 1e-9
         assert -180.0 < by_case[("circle", law)]["heading_deg"] <= 180.0
     assert reproduce.main(["--no-plots", "--out", str(tmp_path / "unused")]) == 0
@@ -93,7 +92,7 @@ def test_post_method_reproduces_the_drift(post_method, post_rhs) -> None:
                          rhs_func=post_rhs)
     assert xs.shape == (1000, len(post_method.POST_STATE_NAMES)) == (1000, 15)
     y_post = xs[-1, post_method.POST_STATE_NAMES.index("y")]
-    ours = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="seed")
+    ours = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="post")
     assert y_post == pytest.approx(ours["y"][-1], rel=0.01)
     assert y_post == pytest.approx(POST_DRIFT, abs=5e-3)
 
@@ -107,7 +106,7 @@ def test_post_method_matches_simulate(post_method, post_rhs, voltages, t_final, 
                                       params) -> None:
     xs = post_method.run(post_method.values_from_params(params), voltages, t_final, n_samples,
                          rhs_func=post_rhs)
-    ours = simulate(voltages, t_final, params=params, hub_force="seed")
+    ours = simulate(voltages, t_final, params=params, hub_force="post")
     names = post_method.POST_STATE_NAMES
     for name in ("x", "y", "theta", "phi1_dot", "i1"):
         expected = np.interp(np.linspace(0, t_final, n_samples), ours.t, ours[name])
@@ -130,7 +129,7 @@ def test_post_method_rejects_bad_input(post_method) -> None:
 
 
 def test_benchmark_sections_are_registered_and_selectable() -> None:
-    benchmark = load_script("benchmark")
+    benchmark = load_benchmark()
     assert list(benchmark.SECTIONS)[:3] == ["drift", "batch", "startup"]
     picked = benchmark.selected_sections(["startup,drift"])
     assert [s.name for s in picked] == ["drift", "startup"]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from diffdrive_gym import RobotParams, Trajectory, simulate
-from diffdrive_gym.layout import HUB_FORCE_LAWS, STATE_NAMES
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS, STATE_NAMES
 
 NAN, INF = float("nan"), float("inf")
 

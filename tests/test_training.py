@@ -21,7 +21,7 @@ import pytest
 import diffdrive_gym
 from agents import make_agent
 from agents.ppo import PPOAgent, shipped_policy_files
-from diffdrive_gym.envs import OBSERVATION_NAMES
+from diffdrive_gym.tasks import OBSERVATION_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -110,24 +110,22 @@ def test_evaluate_rejects_bad_arguments(tmp_path: Path) -> None:
 
 
 def test_hyperparameters_are_the_rl_zoo_format() -> None:
-    sys.path.insert(0, str(REPO / "scripts"))
-    from train_ppo import load_hyperparams
+    from diffdrive_zoo.train_ppo import DEFAULT_CONFIG, load_hyperparams
 
-    hyperparams = load_hyperparams(REPO / "hyperparams" / "ppo.yml")
+    hyperparams = load_hyperparams(DEFAULT_CONFIG)
     assert hyperparams["policy"] == "MlpPolicy"
     assert {"n_envs", "n_timesteps", "policy_kwargs", "normalize"} <= set(hyperparams)
     assert isinstance(hyperparams["policy_kwargs"], dict)
     with pytest.raises(ValueError, match="no entry"):
-        load_hyperparams(REPO / "hyperparams" / "ppo.yml", env_id="Nope-v0")
-    path = load_hyperparams(REPO / "hyperparams" / "ppo.yml", env_id="DiffDrivePath-v0")
+        load_hyperparams(DEFAULT_CONFIG, env_id="Nope-v0")
+    path = load_hyperparams(DEFAULT_CONFIG, env_id="DiffDrivePath-v0")
     assert path["policy"] == "MlpPolicy" and isinstance(path["policy_kwargs"], dict)
     if callable(path["learning_rate"]):  # RL Zoo's lin_<initial>
         assert path["learning_rate"](0.5) == pytest.approx(0.5 * path["learning_rate"](1.0))
 
 
 def test_linear_schedule_is_rl_zoos_and_rejects_other_strings() -> None:
-    sys.path.insert(0, str(REPO / "scripts"))
-    from train_ppo import linear_schedule
+    from diffdrive_zoo.train_ppo import linear_schedule
 
     schedule = linear_schedule("lin_1e-3")
     assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.0) == 0.0

@@ -3,7 +3,7 @@
 ``simulate()`` (fixed-step RK4 in the compiled core) is compared with scipy's
 ``solve_ivp`` (DOP853, rtol 1e-10) integrating the same equations through the plain-numpy
 evaluator ``codegen.numpy_rhs``. simulate's default step is used as it is (the longest
-RK4-stable one, 2.79 ms under "seed" and 2.99 ms under "wheel" for the post's robot):
+RK4-stable one, 2.79 ms under "post" and 2.99 ms under "wheel" for the post's robot):
 its end positions agree with DOP853 to <= 4.9e-7 m (worst: "wheel", d = 0.1, the 30 s
 circle), inside the 1e-6 m required; with dt = 1 ms the worst is 2.7e-9 m.
 """
@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from diffdrive_gym import RobotParams, codegen, core, simulate
-from diffdrive_gym.layout import HUB_FORCE_LAWS, STATE_NAMES
+from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym.simulation import codegen, core
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS, STATE_NAMES
 
 EXPERIMENTS = {
     # name: (voltages V, t_final s, RobotParams overrides) -- the post's In [25]-[27]
@@ -102,7 +103,7 @@ def test_simulate_matches_solve_ivp(experiment: str, hub_force: str, d: float) -
 
 def test_post_headline_drift() -> None:
     """The post: with K2 = 0.99 at 24/24 V the robot is "2.5 m off course" after 10 s."""
-    trajectory = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="seed")
+    trajectory = simulate((24.0, 24.0), 10.0, params=RobotParams(K2=0.99), hub_force="post")
     drift = trajectory.states[-1, Y]
     assert 2.3 <= abs(drift) <= 2.6, f"|y(10 s)| = {abs(drift):.4f} m"
     assert drift < 0  # the weaker motor 2 sits at +w R.y: the robot veers right
@@ -190,7 +191,7 @@ def test_stable_substeps_keep_rk4_stable(hub_force: str, params: RobotParams) ->
 def test_stable_substeps_terminates_with_an_unstable_mode() -> None:
     """simulate()'s default step must exist for a robot with an unstable (physical) mode."""
     params = RobotParams(d=-0.2).to_array()[None]
-    assert np.max(core.fastest_eigenvalues(params, 20.0, "seed").real) > 1.0
+    assert np.max(core.fastest_eigenvalues(params, 20.0, "post").real) > 1.0
 
     def give_up(_signum, _frame):
         raise TimeoutError("core.stable_substeps did not return within 5 s")
@@ -198,7 +199,7 @@ def test_stable_substeps_terminates_with_an_unstable_mode() -> None:
     previous = signal.signal(signal.SIGALRM, give_up)
     signal.alarm(5)
     try:
-        n = core.stable_substeps(params, 1.0, 20.0, "seed")
+        n = core.stable_substeps(params, 1.0, 20.0, "post")
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)

@@ -1,6 +1,6 @@
 """The native vector env: equal to N single envs, NEXT_STEP autoreset, seeding, settings.
 
-Env i of ``LineTrackingVectorEnv`` reset with seed s must reproduce ``gym.make`` seeded
+Env i of ``DiffDriveLineVectorEnv`` reset with seed s must reproduce ``gym.make`` seeded
 s + i bitwise, step for step, across episode ends. Two references are used:
 
 - a hand-written NEXT_STEP loop over single envs (Gymnasium 1.x's documented semantics:
@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-from diffdrive_gym.envs import LineTrackingEnv, LineTrackingVectorEnv
+from diffdrive_gym.tasks import DiffDriveLineEnv, DiffDriveLineVectorEnv
 
 ENV_ID = "DiffDriveLine-v0"
 INFO_KEYS = ("pose", "cross_track_error", "heading_error", "motor_constants", "speed")
@@ -46,7 +46,7 @@ def random_actions(n_steps: int, n_envs: int, seed: int = 0) -> np.ndarray:
     return actions.astype(np.float32)
 
 
-def make_vector(n_envs: int = N_ENVS, **kwargs) -> LineTrackingVectorEnv:
+def make_vector(n_envs: int = N_ENVS, **kwargs) -> DiffDriveLineVectorEnv:
     return gym.make_vec(ENV_ID, num_envs=n_envs, max_episode_steps=MAX_STEPS,
                         **{**SHORT, **kwargs})
 
@@ -87,11 +87,11 @@ def assert_infos_equal(infos: dict, expected: dict) -> None:
 
 def test_make_vec_gives_the_native_vector_env() -> None:
     venv = gym.make_vec(ENV_ID, num_envs=8)
-    assert type(venv) is LineTrackingVectorEnv
+    assert type(venv) is DiffDriveLineVectorEnv
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert venv.num_envs == 8 and venv.max_episode_steps == 400
-    assert venv.single_action_space == LineTrackingEnv().action_space
-    assert venv.single_observation_space == LineTrackingEnv().observation_space
+    assert venv.single_action_space == DiffDriveLineEnv().action_space
+    assert venv.single_observation_space == DiffDriveLineEnv().observation_space
     assert venv.action_space.shape == (8, 2) and venv.observation_space.shape == (8, 12)
     obs, infos = venv.reset(seed=0)
     assert obs.dtype == np.float32 and obs in venv.observation_space
@@ -105,8 +105,8 @@ def test_make_vec_gives_the_native_vector_env() -> None:
 
 def test_vector_infos_have_the_single_env_keys() -> None:
     """The vector env's docstring promises the single env's info keys."""
-    _, single_info = LineTrackingEnv().reset(seed=0)
-    _, vector_infos = LineTrackingVectorEnv(2).reset(seed=0)
+    _, single_info = DiffDriveLineEnv().reset(seed=0)
+    _, vector_infos = DiffDriveLineVectorEnv(2).reset(seed=0)
     assert set(vector_infos) >= set(single_info)
 
 
@@ -162,7 +162,7 @@ def test_vector_env_equals_gymnasium_sync_vector_env() -> None:
 # ---------------------------------------------------------------------- autoreset
 
 
-def run_until_an_episode_ends(venv: LineTrackingVectorEnv, actions: np.ndarray) -> int:
+def run_until_an_episode_ends(venv: DiffDriveLineVectorEnv, actions: np.ndarray) -> int:
     for t, step_actions in enumerate(actions):
         _, _, terminated, truncated, _ = venv.step(step_actions)
         if np.any(terminated | truncated):
@@ -228,11 +228,11 @@ def test_termination_on_the_time_limit_step_is_flagged_as_gym_make_does() -> Non
     terminated = truncated = True; the vector env must return the same flags."""
     options = {"motor_constants": (1.0, 1.0), "initial_pose": (0.0, 0.2, 0.3)}
     forward = np.array([0.5, 0.5], np.float32)
-    probe = LineTrackingEnv(**SHORT)
+    probe = DiffDriveLineEnv(**SHORT)
     probe.reset(seed=0, options=options)
     last_step = next(k for k in range(1, 200) if probe.step(forward)[2])
     single = gym.make(ENV_ID, max_episode_steps=last_step, **SHORT)
-    venv = LineTrackingVectorEnv(2, max_episode_steps=last_step, **SHORT)
+    venv = DiffDriveLineVectorEnv(2, max_episode_steps=last_step, **SHORT)
     single.reset(seed=0, options=options)
     venv.reset(seed=0, options=options)
     for _ in range(last_step):
@@ -244,7 +244,7 @@ def test_termination_on_the_time_limit_step_is_flagged_as_gym_make_does() -> Non
 
 
 def test_truncation_at_max_episode_steps() -> None:
-    venv = LineTrackingVectorEnv(3, max_episode_steps=25)
+    venv = DiffDriveLineVectorEnv(3, max_episode_steps=25)
     venv.reset(seed=0, options=STRAIGHT)
     forward = np.full((3, 2), 0.4, np.float32)
     for step in range(1, 25):
@@ -279,39 +279,39 @@ def test_reset_mid_episode_starts_every_env_afresh() -> None:
 
 
 def test_seed_list_and_int_seed_agree() -> None:
-    venv_int, venv_list = LineTrackingVectorEnv(4), LineTrackingVectorEnv(4)
+    venv_int, venv_list = DiffDriveLineVectorEnv(4), DiffDriveLineVectorEnv(4)
     obs_int, info_int = venv_int.reset(seed=20)
     obs_list, info_list = venv_list.reset(seed=[20, 21, 22, 23])
     np.testing.assert_array_equal(obs_int, obs_list)
     np.testing.assert_array_equal(info_int["motor_constants"], info_list["motor_constants"])
-    obs_perm, _ = LineTrackingVectorEnv(4).reset(seed=[23, 22, 21, 20])
+    obs_perm, _ = DiffDriveLineVectorEnv(4).reset(seed=[23, 22, 21, 20])
     np.testing.assert_array_equal(obs_perm, obs_int[::-1])
 
 
 def test_same_seed_same_batch_and_different_seed_different() -> None:
-    a, _ = LineTrackingVectorEnv(4).reset(seed=3)
-    b, _ = LineTrackingVectorEnv(4).reset(seed=3)
-    c, _ = LineTrackingVectorEnv(4).reset(seed=4)
+    a, _ = DiffDriveLineVectorEnv(4).reset(seed=3)
+    b, _ = DiffDriveLineVectorEnv(4).reset(seed=3)
+    c, _ = DiffDriveLineVectorEnv(4).reset(seed=4)
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(a[1:], c[:-1])  # env i + 1 of seed 3 is env i of seed 4
     assert not np.array_equal(a, c)
 
 
 def test_unseeded_envs_differ() -> None:
-    _, infos = LineTrackingVectorEnv(8).reset()
+    _, infos = DiffDriveLineVectorEnv(8).reset()
     constants = infos["motor_constants"]
     assert len({tuple(row) for row in constants}) == 8
 
 
 @pytest.mark.parametrize("seed", [[1, 2, 3], [1, 2, 3, 4, 5], []], ids=["short", "long", "empty"])
 def test_seed_list_of_wrong_length_raises(seed: list[int]) -> None:
-    venv = LineTrackingVectorEnv(4)
+    venv = DiffDriveLineVectorEnv(4)
     with pytest.raises(ValueError, match="seed"):
         venv.reset(seed=seed)
 
 
 def test_bad_vector_actions_and_options_raise_and_change_nothing() -> None:
-    venv, twin = LineTrackingVectorEnv(3), LineTrackingVectorEnv(3)
+    venv, twin = DiffDriveLineVectorEnv(3), DiffDriveLineVectorEnv(3)
     for v in (venv, twin):
         v.reset(seed=0)
     bad_actions = [np.zeros((2, 2)), np.zeros(2), np.zeros((3, 3)),
@@ -336,13 +336,13 @@ def test_bad_vector_actions_and_options_raise_and_change_nothing() -> None:
 
 
 def test_restart_rows_draws_the_next_episode_of_those_envs() -> None:
-    venv = LineTrackingVectorEnv(4)
+    venv = DiffDriveLineVectorEnv(4)
     venv.reset(seed=30)
     for _ in range(10):
         venv.step(np.full((4, 2), 0.5, np.float32))
     moved = venv.batch.obs.copy()
     venv.restart(np.array([2]))
-    single = LineTrackingEnv()
+    single = DiffDriveLineEnv()
     single.reset(seed=32)
     expected, expected_info = single.reset()  # env 2's second episode
     np.testing.assert_array_equal(venv.batch.obs[2], expected)
@@ -351,7 +351,7 @@ def test_restart_rows_draws_the_next_episode_of_those_envs() -> None:
 
 
 def test_motor_constant_range_applies_from_the_next_episodes() -> None:
-    venv = LineTrackingVectorEnv(16, max_episode_steps=3, motor_constant_bounds=(0.7, 1.1))
+    venv = DiffDriveLineVectorEnv(16, max_episode_steps=3, motor_constant_bounds=(0.7, 1.1))
     assert venv.motor_constant_range == (0.95, 1.05)
     _, infos = venv.reset(seed=0)
     substeps = venv.batch.n_substeps
@@ -370,7 +370,7 @@ def test_motor_constant_range_applies_from_the_next_episodes() -> None:
 
 
 def test_set_task_validates_and_keeps_the_old_task_on_error() -> None:
-    venv = LineTrackingVectorEnv(2)
+    venv = DiffDriveLineVectorEnv(2)
     task = venv.task
     for changes, field in [({"motor_constant_range": (1.1, 0.9)}, "motor_constant_range"),
                            ({"v_ref": -1.0}, "v_ref"), ({"control_dt": 0.1}, "control_dt"),

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,7 +19,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "scripts"))  # train_rllib, tune_rllib as modules
 
 ray = pytest.importorskip("ray")
 
@@ -33,7 +31,7 @@ def short_tmpdir(prefix: str) -> str:
 @pytest.fixture(scope="session")
 def ray_local() -> Iterator[None]:
     """A local Ray: 2 CPUs, thread caps in every worker, its own session directory."""
-    from diffdrive_gym import rllib as drl
+    from diffdrive_gym.integrations import rllib as drl
 
     temp_dir = short_tmpdir("rlt_")
     ray.init(num_cpus=2, runtime_env=drl.runtime_env(), include_dashboard=False,

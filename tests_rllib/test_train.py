@@ -9,11 +9,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-import train_rllib
 
 import diffdrive_gym
 from agents import make_agent
-from diffdrive_gym import rllib as drl
+from diffdrive_gym.integrations import rllib as drl
+from diffdrive_zoo import train_rllib
 
 SMALL = {**drl.load_hyperparams(), "rollout_fragment_length": 32, "minibatch_size": 256,
          "num_epochs": 2}

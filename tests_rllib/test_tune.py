@@ -7,9 +7,9 @@ import json
 from pathlib import Path
 
 import pytest
-import tune_rllib
 
 from agents import make_agent
+from diffdrive_zoo import tune_rllib
 
 
 def test_grid_over_lr_and_an_env_key_writes_table_and_best_checkpoint(tmp_path: Path) -> None:

@@ -1,5 +1,5 @@
 """What the single env and the vector env share: the task, its settings as attributes,
-spaces, names and drawing. Both hold a :class:`~diffdrive_gym.envs.batch.RobotBatch`
+spaces, names and drawing. Both hold a :class:`~diffdrive_gym.engine.batch.RobotBatch`
 (of one robot, or of ``num_envs``), made from the same task object."""
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from diffdrive_gym.envs.batch import RobotBatch
-from diffdrive_gym.envs.slots import ERR_CROSS_TRACK, ERR_SPEED
-from diffdrive_gym.envs.task import OBSERVATION_BOUND, LineTask, TrackingTask
-from diffdrive_gym.layout import S_PHI1, S_PHI2, S_THETA, S_X, S_Y
-from diffdrive_gym.params import RobotParams
+from diffdrive_gym.engine.batch import RobotBatch
+from diffdrive_gym.engine.slots import ERR_CROSS_TRACK, ERR_SPEED
+from diffdrive_gym.engine.terms import OBSERVATION_BOUND
+from diffdrive_gym.simulation.layout import S_PHI1, S_PHI2, S_THETA, S_X, S_Y
+from diffdrive_gym.simulation.params import RobotParams
+from diffdrive_gym.tasks.tracking.task import TrackingTask
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -30,11 +31,14 @@ def check_render_mode(render_mode: str | None) -> str | None:
     return render_mode
 
 
-def make_task(task_class: type[TrackingTask], task: TrackingTask | None,
+def make_task(task_class: type[TrackingTask] | None, task: TrackingTask | None,
               settings: Mapping[str, Any]) -> TrackingTask:
     """``task`` (with ``settings`` applied) or ``task_class(**settings)``; unknown setting
     names raise a ValueError listing the allowed ones."""
     if task is None:
+        if task_class is None:
+            raise ValueError("task must be given (a task such as LineTask), or use a task's "
+                             "env class (e.g. DiffDriveLineEnv)")
         task_class.check_names(settings)
         return task_class(**settings)
     if not isinstance(task, TrackingTask):
@@ -63,7 +67,8 @@ class TaskEnvMixin:
     the next step).
     """
 
-    task_class: ClassVar[type[TrackingTask]] = LineTask
+    task_class: ClassVar[type[TrackingTask] | None] = None
+    """The task made when none is given (the tasks' env classes set it)."""
     batch: RobotBatch
     _renderers: list[Any] | tuple = ()  # until made: close() after a failed __init__ works
 
@@ -75,7 +80,7 @@ class TaskEnvMixin:
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        for name in cls.task_class.EPISODE_SETTINGS:
+        for name in (cls.task_class.EPISODE_SETTINGS if cls.task_class else ()):
             if name not in cls.__dict__:
                 setattr(cls, name, property(
                     lambda self, name=name: getattr(self.batch.task, name),

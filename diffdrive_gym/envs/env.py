@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 
 from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode
-from diffdrive_gym.envs.task import TrackingTask
-from diffdrive_gym.params import RobotParams
+from diffdrive_gym.simulation.params import RobotParams
+from diffdrive_gym.tasks.tracking.task import TrackingTask
 
 _ONE_ROW = np.zeros(1, dtype=np.int64)
 
@@ -22,7 +22,7 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
             ``task_class()`` with ``task_settings`` applied.
         params: the nominal robot, a RobotParams or a dict of its fields (K1, K2 are
             drawn per episode).
-        hub_force: "wheel" (default) or "seed" (the post's law).
+        hub_force: "wheel" (default) or "post" (the post's law).
         render_mode: None, "rgb_array" or "human".
         **task_settings: fields of the task (e.g. ``v_ref=1.5``); unknown names raise.
     """

@@ -12,8 +12,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode
-from diffdrive_gym.envs.task import TrackingTask
-from diffdrive_gym.params import RobotParams
+from diffdrive_gym.simulation.params import RobotParams
+from diffdrive_gym.tasks.tracking.task import TrackingTask
 from diffdrive_gym.validation import positive_integer
 
 RENDER_ENVS = ("all", "first")

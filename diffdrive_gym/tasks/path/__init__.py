@@ -1,0 +1,1 @@
+"""The path task: follow a smooth curved path (``DiffDrivePath-v0``, ``-v1``, ``Randomized``)."""

@@ -1,0 +1,1 @@
+"""What the tracking tasks (line, path) share: settings, sensors, terms."""

@@ -1,0 +1,493 @@
+"""Evaluate every agent on one fixed, seeded set of episodes of the line or the path task.
+
+    python scripts/evaluate.py --out outputs/eval                       # shipped PPO policy
+    python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
+    python scripts/evaluate.py --agents pid lqr --video --out outputs/eval
+    python scripts/evaluate.py --task path --out outputs/eval_path      # DiffDrivePath-v0
+    python scripts/evaluate.py --rllib-checkpoint runs/rllib/checkpoint --out outputs/eval
+                                        # + the RLlib policy (needs ray: the rllib venv)
+    python scripts/evaluate.py --task robustness --video --out outputs/robustness
+                                        # DiffDriveLine-v1 under the seven conditions
+
+Line task (``--task line``, DiffDriveLine-v0, ``evaluation_set``): the post's case
+(K2 = 0.99, starting on the line) and episodes with K1, K2 uniform in (0.9, 1.1), beyond
+the training range (0.95, 1.05), start offsets in +-0.5 m and headings in +-0.3 rad, drawn
+from a fixed seed. Prints a table per agent and writes results.json, results.md and plots
+(paths in the post's case, cross-track error over time, a summary bar chart) to --out;
+--video records the post's case per agent.
+
+Path task (``--task path``, DiffDrivePath-v0, ``path_evaluation_set``): a circle
+(R = 5 m), a figure-eight and a sine lane, each with K2 = 0.99 and with K1, K2 drawn in
+(0.9, 1.1), and ``--episodes`` random paths (the env's own, from fixed seeds) with K1, K2
+in (0.9, 1.1); start offsets and headings drawn by the env from the episode's seed; 20 s
+episodes. The same table with progress along the path for distance, plus the steady RMS
+error on the circle; plots: every agent's path over the figure-eight (with the reference),
+cross-track error over time (figure-eight and circle). Both tables carry the action
+roughness: the mean over the second half of each episode of |a_t - a_{t-1}| (mean of the
+two actions, per 0.05 s step; actions in [-1, 1]).
+
+Robustness (``--task robustness``, DiffDriveLine-v1): ``scripts/robustness.py``'s table of
+every agent under nominal conditions, observation noise, one and two steps of latency, a
+heavier robot, K in (0.8, 1.2) and 60 s episodes (``--episodes`` seeded episodes, default
+8, + the post's case), its plots, and with --video its GIF of PPO beside open loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import diffdrive_gym
+from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
+from diffdrive_gym.cache import save_figure, write_atomically
+from diffdrive_zoo.robustness import AGENTS as ROBUSTNESS_AGENTS
+from diffdrive_zoo.robustness import EPISODES as ROBUSTNESS_EPISODES
+from diffdrive_zoo.robustness import main as robustness_main
+
+EVALUATION_SEED = 2026
+POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
+PATH_ENV_ID = "DiffDrivePath-v0"
+
+
+@dataclasses.dataclass
+class Episode:
+    """One agent's run of one evaluation episode; arrays are per control step."""
+
+    name: str
+    t: np.ndarray  # s
+    pose: np.ndarray  # (n, 3) x, y, theta
+    cross_track_error: np.ndarray  # m
+    speed: np.ndarray  # m/s
+    actions: np.ndarray  # (n, 2)
+    rewards: np.ndarray
+    terminated: bool
+    progress: np.ndarray | None = None  # m along the reference (info["progress"])
+    reference: np.ndarray | None = None  # (m, 2) the path's samples (path task)
+
+    def metrics(self, v_ref: float, line_heading: float = 0.0) -> dict[str, float]:
+        half = len(self.t) // 2
+        direction = np.array([np.cos(line_heading), np.sin(line_heading)])
+        return {
+            "mean_abs_cte_m": float(np.mean(np.abs(self.cross_track_error))),
+            "ss_rms_cte_m": float(np.sqrt(np.mean(self.cross_track_error[half:] ** 2))),
+            "mean_speed_error_mps": float(np.mean(np.abs(self.speed - v_ref))),
+            "distance_m": float((self.pose[-1, :2] - self.pose[0, :2]) @ direction),
+            "effort": float(np.mean(0.5 * np.sum(self.actions**2, axis=1))),
+            "roughness": self.roughness(),
+            "return": float(np.sum(self.rewards)),
+            "terminated": float(self.terminated),
+        }
+
+    def roughness(self) -> float:
+        """Mean |a_t - a_{t-1}| over the second half of the episode (both actions, per
+        control step; the actions are fractions of v_max)."""
+        half = len(self.actions) // 2
+        steps = np.diff(self.actions[max(half - 1, 0):], axis=0)
+        return float(np.mean(np.abs(steps))) if len(steps) else 0.0
+
+
+def evaluation_set(n_random: int = 24, seed: int = EVALUATION_SEED) -> list[tuple[str, dict]]:
+    """(name, reset options) of every evaluation episode: the post's case first."""
+    rng = np.random.default_rng(seed)
+    episodes = [("post K2=0.99", POST_CASE)]
+    for k in range(n_random):
+        k1, k2 = rng.uniform(0.9, 1.1, size=2)
+        offset, heading = rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)
+        episodes.append((f"random {k}", {"motor_constants": (k1, k2),
+                                         "initial_pose": (0.0, offset, heading)}))
+    return episodes
+
+
+def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 0) -> Episode:
+    """One episode of ``agent`` from ``env.reset(seed=seed, options=options)``."""
+    obs, info = env.reset(seed=seed, options=options)
+    agent.reset()
+    poses, errors, speeds, actions, rewards = [info["pose"]], [info["cross_track_error"]], \
+        [info["speed"]], [], []
+    progress = [info["progress"]]
+    reference = reference_points(env)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action = agent.act(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        poses.append(info["pose"])
+        errors.append(info["cross_track_error"])
+        speeds.append(info["speed"])
+        progress.append(info["progress"])
+        actions.append(np.clip(action, -1, 1))
+        rewards.append(reward)
+    dt = env.unwrapped.task.control_dt
+    return Episode(name, dt * np.arange(len(poses)), np.array(poses), np.array(errors),
+                   np.array(speeds), np.array(actions), np.array(rewards), bool(terminated),
+                   np.array(progress), reference)
+
+
+def reference_points(env: gym.Env) -> np.ndarray | None:
+    """(m, 2) m, the samples of the current episode's path, or None (the line task)."""
+    inner = env.unwrapped
+    drawing = inner.task.drawing(inner.batch.geometry[0])
+    points = drawing.get("path_points")
+    return None if points is None else np.array(points)
+
+
+def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
+             ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, float]]]:
+    env = gym.make(diffdrive_gym.ENV_ID)
+    v_ref = env.unwrapped.task.v_ref
+    episodes, summary = {}, {}
+    for name in agent_names:
+        agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
+        start = time.perf_counter()
+        runs = [run_episode(env, agent, label, options)
+                for label, options in evaluation_set(n_random)]
+        elapsed = time.perf_counter() - start
+        per_episode = [run.metrics(v_ref) for run in runs]
+        table = {key: float(np.mean([m[key] for m in per_episode])) for key in per_episode[0]}
+        table["terminations"] = int(sum(m["terminated"] for m in per_episode))
+        del table["terminated"]
+        table["max_ss_rms_cte_m"] = float(max(m["ss_rms_cte_m"] for m in per_episode))
+        table["post_case_ss_rms_cte_m"] = per_episode[0]["ss_rms_cte_m"]
+        table["post_case_final_y_m"] = float(runs[0].pose[-1, 1])
+        table["episodes"] = len(runs)
+        table["eval_wall_s"] = elapsed
+        episodes[name], summary[name] = runs, table
+    env.close()
+    return episodes, summary
+
+
+COLUMNS = [
+    ("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
+    ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("post case ss RMS e (cm)", "post_case_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
+    ("distance (m)", "distance_m", 1.0, "{:.2f}"),
+    ("effort", "effort", 1.0, "{:.3f}"),
+    ("roughness", "roughness", 1.0, "{:.3g}"),
+    ("return", "return", 1.0, "{:.1f}"),
+    ("terminations", "terminations", 1.0, "{:d}"),
+]
+
+
+def markdown_table(summary: dict[str, dict[str, float]],
+                   columns: list[tuple[str, str, float, str]] = COLUMNS) -> str:
+    header = "| agent | " + " | ".join(c[0] for c in columns) + " |"
+    rule = "|---" * (len(columns) + 1) + "|"
+    rows = []
+    for name, table in summary.items():
+        cells = []
+        for _, key, scale, fmt in columns:
+            value = table[key] * scale if scale != 1.0 else table[key]
+            cells.append(fmt.format(int(value) if fmt == "{:d}" else value))
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join([header, rule, *rows])
+
+
+def plot(episodes: dict[str, list[Episode]], summary: dict[str, dict[str, float]],
+         out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    fig, (ax_path, ax_zoom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    for name, runs in episodes.items():
+        ax_path.plot(runs[0].pose[:, 0], runs[0].pose[:, 1], label=name)
+        ax_zoom.plot(runs[0].pose[:, 0], 100 * runs[0].pose[:, 1], label=name)
+    for ax in (ax_path, ax_zoom):
+        ax.axhline(0.0, color="k", lw=0.8, ls="--")
+        ax.grid(alpha=0.3)
+    ax_path.set_ylabel("y (m)")
+    ax_path.set_title("Post's case: K2 = 0.99, start on the line, 20 s")
+    ax_path.legend()
+    ax_zoom.set_ylim(-5, 5)
+    ax_zoom.set_ylabel("y (cm), zoom")
+    ax_zoom.set_xlabel("x (m)")
+    paths.append(out / "paths_post_case.png")
+    fig.tight_layout()
+    save_figure(fig, paths[-1])
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for name, runs in episodes.items():
+        for ax, run in zip(axes, runs[:2], strict=False):
+            ax.plot(run.t, 100 * run.cross_track_error, label=name)
+    first_runs = episodes[next(iter(episodes))]
+    for ax, run in zip(axes, first_runs[:2], strict=False):
+        ax.set_title(run.name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("cross-track error (cm), symlog")
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    paths.append(out / "cross_track_error.png")
+    fig.tight_layout()
+    save_figure(fig, paths[-1])
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    names = list(summary)
+    x = np.arange(len(names))
+    for offset, (key, label) in zip((-0.2, 0.2), (("mean_abs_cte_m", "mean |e|"),
+                                                  ("ss_rms_cte_m", "steady-state RMS e")),
+                                    strict=True):
+        ax.bar(x + offset, [100 * summary[n][key] for n in names], width=0.4, label=label)
+    ax.set_xticks(x, names)
+    ax.set_yscale("log")
+    ax.set_ylabel("cm (log scale)")
+    ax.set_title(f"Evaluation set: {summary[names[0]]['episodes']} episodes, "
+                 "K1, K2 in (0.9, 1.1)")
+    ax.legend()
+    ax.grid(alpha=0.3, axis="y")
+    paths.append(out / "summary.png")
+    fig.tight_layout()
+    save_figure(fig, paths[-1])
+    return paths
+
+
+# --------------------------------------------------------------------------- path task
+
+PATH_POST_K = (1.0, 0.99)
+
+
+def path_shapes() -> dict[str, np.ndarray]:
+    """The named shapes of the path set: waypoints (m) by name.
+
+    The figure-eight starts at its right lobe's tip, not at its crossing: at the crossing
+    the env's first (global) nearest-point search may match the other branch when the
+    start offset points towards it (heading error near pi/2 at reset, terminated on the
+    first step whatever the agent does).
+    """
+    from diffdrive_gym.tasks.path import geometry as paths
+
+    eight = paths.figure_eight_waypoints()[:-1]
+    tip = int(np.argmax(eight[:, 0]))  # the right lobe's tip: see the note below
+    eight = np.vstack([np.roll(eight, -tip, axis=0), eight[tip:tip + 1]])
+    return {"circle R=5": paths.circle_waypoints(5.0),
+            "figure-eight": eight,
+            "sine lane": paths.sine_lane_waypoints()}
+
+
+def path_evaluation_set(n_random: int = 12, seed: int = EVALUATION_SEED
+                        ) -> list[tuple[str, dict, int]]:
+    """(name, reset options, reset seed) of every path evaluation episode.
+
+    Each named shape (:func:`path_shapes`) with K2 = 0.99 and with K1, K2 uniform in
+    (0.9, 1.1), then ``n_random`` of the env's random paths with K1, K2 in (0.9, 1.1).
+    The env draws the start offset (+-0.5 m) and heading (+-0.3 rad) and the random paths
+    from the reset seed, so the set is the same on every run.
+    """
+    rng = np.random.default_rng(seed)
+    episodes = []
+    for k, (shape, waypoints) in enumerate(path_shapes().items()):
+        episodes.append((f"{shape} K2=0.99", {"path": waypoints,
+                                              "motor_constants": PATH_POST_K}, seed + k))
+        k1, k2 = rng.uniform(0.9, 1.1, size=2)
+        episodes.append((f"{shape} random K", {"path": waypoints,
+                                               "motor_constants": (k1, k2)}, seed + 10 + k))
+    for k in range(n_random):
+        k1, k2 = rng.uniform(0.9, 1.1, size=2)
+        episodes.append((f"random path {k}", {"motor_constants": (k1, k2)}, seed + 100 + k))
+    return episodes
+
+
+def summarise_path(runs: list[Episode], v_ref: float, duration: float) -> dict[str, Any]:
+    """One agent's path table row (means over episodes unless named otherwise)."""
+    per_episode = [{**run.metrics(v_ref), "progress_m": float(run.progress[-1])}
+                   for run in runs]
+    keys = ("mean_abs_cte_m", "ss_rms_cte_m", "mean_speed_error_mps", "progress_m",
+            "effort", "roughness", "return")
+    table: dict[str, Any] = {key: float(np.mean([m[key] for m in per_episode]))
+                             for key in keys}
+    table["max_abs_cte_m"] = float(max(np.max(np.abs(r.cross_track_error)) for r in runs))
+    table["max_ss_rms_cte_m"] = float(max(m["ss_rms_cte_m"] for m in per_episode))
+    circles = [m["ss_rms_cte_m"] for run, m in zip(runs, per_episode, strict=True)
+               if run.name.startswith("circle")]
+    table["circle_ss_rms_cte_m"] = float(max(circles)) if circles else float("nan")
+    table["min_progress_fraction"] = float(min(m["progress_m"] for m in per_episode)
+                                           / (v_ref * duration))
+    table["terminations"] = int(sum(m["terminated"] for m in per_episode))
+    table["episodes"] = len(runs)
+    table["per_episode"] = {run.name: m for run, m in zip(runs, per_episode, strict=True)}
+    return table
+
+
+def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
+                  ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]]]:
+    """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes)."""
+    env = gym.make(PATH_ENV_ID)
+    task = env.unwrapped.task
+    duration = env.spec.max_episode_steps * task.control_dt
+    episodes, summary = {}, {}
+    for name in agent_names:
+        agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
+        start = time.perf_counter()
+        runs = [run_episode(env, agent, label, options, seed)
+                for label, options, seed in path_evaluation_set(n_random)]
+        table = summarise_path(runs, task.v_ref, duration)
+        table["eval_wall_s"] = time.perf_counter() - start
+        episodes[name], summary[name] = runs, table
+    env.close()
+    return episodes, summary
+
+
+PATH_COLUMNS = [
+    ("mean \\|e\\| (cm)", "mean_abs_cte_m", 100.0, "{:.2f}"),
+    ("ss RMS e (cm)", "ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max ss RMS e (cm)", "max_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("max \\|e\\| (cm)", "max_abs_cte_m", 100.0, "{:.3g}"),
+    ("circle ss RMS e (cm)", "circle_ss_rms_cte_m", 100.0, "{:.3g}"),
+    ("mean \\|v - v_ref\\| (m/s)", "mean_speed_error_mps", 1.0, "{:.3f}"),
+    ("progress (m)", "progress_m", 1.0, "{:.2f}"),
+    ("min progress (of v_ref T)", "min_progress_fraction", 1.0, "{:.3f}"),
+    ("effort", "effort", 1.0, "{:.3f}"),
+    ("roughness", "roughness", 1.0, "{:.3g}"),
+    ("return", "return", 1.0, "{:.1f}"),
+    ("terminations", "terminations", 1.0, "{:d}"),
+]
+
+
+def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
+    """Figure-eight paths of every agent (with the reference) and cross-track errors."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first = episodes[next(iter(episodes))]
+    eight = next(k for k, run in enumerate(first) if run.name.startswith("figure-eight"))
+    circle = next(k for k, run in enumerate(first) if run.name.startswith("circle"))
+    written = []
+    fig, ax = plt.subplots(figsize=(9, 5))
+    reference = first[eight].reference
+    ax.plot(reference[:, 0], reference[:, 1], color="k", lw=2.5, alpha=0.3, label="path")
+    for name, runs in episodes.items():
+        ax.plot(runs[eight].pose[:, 0], runs[eight].pose[:, 1], lw=1.0, label=name)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{first[eight].name}: 20 s, start offset and heading drawn by the env")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    written.append(out / "paths_figure_eight.png")
+    fig.tight_layout()
+    save_figure(fig, written[-1])
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, k in zip(axes, (eight, circle), strict=True):
+        for name, runs in episodes.items():
+            ax.plot(runs[k].t, 100 * runs[k].cross_track_error, label=name)
+        ax.set_title(first[k].name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("cross-track error (cm), symlog")
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    written.append(out / "path_cross_track_error.png")
+    fig.tight_layout()
+    save_figure(fig, written[-1])
+    return written
+
+
+def main_path(args: argparse.Namespace, agent_kwargs: dict[str, dict]) -> int:
+    """``--task path``: evaluate, print and write the table, the JSON and the plots."""
+    episodes, summary = evaluate_path(args.agents, agent_kwargs, args.episodes)
+    table = markdown_table(summary, PATH_COLUMNS)
+    print(table)
+    write_atomically(args.out / "results_path.md", table + "\n")
+    write_atomically(args.out / "results_path.json", json.dumps(summary, indent=2))
+    if args.plots:
+        for path in plot_path(episodes, args.out):
+            print(f"wrote {path}")
+    return 0
+
+
+def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Path) -> None:
+    from gymnasium.wrappers import RecordVideo
+
+    for name in agent_names:
+        env = RecordVideo(gym.make(diffdrive_gym.ENV_ID, render_mode="rgb_array"),
+                          video_folder=str(out / "videos" / name), name_prefix=name,
+                          episode_trigger=lambda _: True, disable_logger=True)
+        run_episode(env, make_agent(name, env=env, **agent_kwargs.get(name, {})), name,
+                    POST_CASE)
+        env.close()
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", choices=("line", "path", "robustness"), default="line",
+                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0; robustness: "
+                             "DiffDriveLine-v1 under seven conditions (robustness.py)")
+    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES),
+                        choices=[*AGENT_NAMES, *OPTIONAL_AGENTS])
+    parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
+    parser.add_argument("--ppo-stats", default=None, help="default: vecnormalize.pkl beside it")
+    parser.add_argument("--rllib-checkpoint", type=Path, default=None,
+                        help="an RLlib checkpoint (train_rllib.py --out DIR: DIR/checkpoint);"
+                             " adds the 'rllib' agent")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="random episodes (line: 24, + the post case; path: 12, + the "
+                             "named shapes)")
+    parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
+    parser.add_argument("--no-plots", dest="plots", action="store_false")
+    parser.add_argument("--video", action="store_true")
+    args = parser.parse_args(argv)
+    if args.task == "robustness":
+        unsupported = [name for name in args.agents if name not in ROBUSTNESS_AGENTS]
+        if unsupported or args.rllib_checkpoint or args.ppo_stats:
+            parser.error(f"--task robustness runs the agents {list(ROBUSTNESS_AGENTS)} "
+                         "with the PPO statistics beside --ppo-model; got "
+                         f"{unsupported or '--rllib-checkpoint / --ppo-stats'}")
+        if args.episodes is None:
+            args.episodes = ROBUSTNESS_EPISODES
+    if args.episodes is None:
+        args.episodes = 24 if args.task == "line" else 12
+    if args.episodes < 1 and args.task == "line":
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.episodes < 0:
+        parser.error(f"--episodes must be >= 0, got {args.episodes}")
+    if args.video and args.task == "path":
+        parser.error("--video records the line task's post case; not with --task path")
+    if args.rllib_checkpoint is not None and "rllib" not in args.agents:
+        args.agents.append("rllib")
+    if "rllib" in args.agents and args.rllib_checkpoint is None:
+        parser.error("the 'rllib' agent needs --rllib-checkpoint PATH")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    agent_kwargs = {"ppo": {"model_path": args.ppo_model, "stats_path": args.ppo_stats},
+                    "rllib": {"checkpoint": args.rllib_checkpoint}}
+    if args.task == "path":
+        return main_path(args, agent_kwargs)
+    if args.task == "robustness":
+        return robustness_main(["--agents", *args.agents, "--episodes", str(args.episodes),
+                                "--out", str(args.out),
+                                *(["--ppo-model", args.ppo_model] if args.ppo_model else []),
+                                *(["--gif"] if args.video else [])])
+    episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
+    table = markdown_table(summary)
+    print(table)
+    write_atomically(args.out / "results.md", table + "\n")
+    write_atomically(args.out / "results.json", json.dumps(summary, indent=2))
+    if args.plots:
+        for path in plot(episodes, summary, args.out):
+            print(f"wrote {path}")
+    if args.video:
+        record_videos(args.agents, agent_kwargs, args.out)
+        print(f"wrote videos to {args.out / 'videos'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
