@@ -1,11 +1,17 @@
-"""The on-disk kernel cache: concurrent first builds, warm starts, corruption recovery.
+"""The on-disk kernel cache: concurrent first builds, warm starts, corruption recovery,
+unusable and unsafe locations.
 
 Every check runs ``simulate()`` in a fresh ``python -c`` process whose cache directory
 (``DIFFDRIVE_GYM_CACHE_DIR``) is a temporary one, so the user's cache is never touched.
 A cold build (sympy derivation + numba compilation) takes ~8-10 s here, so one
-directory is shared by the whole module, in order: two processes race to build it, a
-warm process reuses it, then a truncated generated file and a corrupted numba cache
-are each repaired by the next process (three cold phases in all).
+directory is shared by the whole module, in order: three processes start together on
+it and one builds while the others wait for it, a warm process reuses it, then a
+truncated generated file and a corrupted numba cache are each repaired by the next
+process (three cold phases in all). Locations that cannot be used (a path under a
+regular file, a read-only directory, no home directory) and directories others could
+write are refused before anything is derived; the checks that need another user run
+the process as uid ``OTHER_UID`` (they need root, as here; elsewhere they are skipped
+with that reason).
 """
 
 from __future__ import annotations
@@ -92,21 +98,27 @@ def cache(tmp_path_factory) -> CacheDir:
 
 @pytest.fixture(scope="module")
 def first_build(cache: CacheDir) -> list[dict]:
-    """Two processes started together on the empty cache: their reports."""
+    """Three processes started together on the empty cache: their reports."""
     assert cache.kernel_files() == []
-    processes = [cache.start(), cache.start()]
+    processes = [cache.start() for _ in range(3)]
     return [finish(process) for process in processes]
 
 
-def test_two_processes_building_at_once_both_succeed(first_build, cache, expected_end) -> None:
-    first, second = first_build
-    assert first["sympy"] and second["sympy"], "an empty cache must be built"
-    assert first["end"] == second["end"], "both builds give bit-identical results"
-    np.testing.assert_allclose(first["end"], expected_end, rtol=1e-13, atol=1e-13)
+def test_processes_starting_on_an_empty_cache_build_it_once(first_build, cache,
+                                                            expected_end) -> None:
+    """The first to take the lock beside the module derives it (imports sympy) and
+    compiles it; the others wait, then load its module and numba's machine code."""
+    builders = [report for report in first_build if report["sympy"]]
+    assert len(builders) == 1, f"{len(builders)} of 3 processes derived the model"
+    assert all(report["end"] == first_build[0]["end"] for report in first_build)
+    np.testing.assert_allclose(first_build[0]["end"], expected_end, rtol=1e-13, atol=1e-13)
     files = cache.kernel_files()
     assert len(files) == 1 and is_intact(files[0])
     assert list(cache.path.glob("*.tmp")) == [], "no temporary file left behind"
     assert cache.numba_files(), "numba cached its machine code beside the module"
+    assert files[0].with_name(files[0].name + ".lock").is_file()
+    for path in (cache.path, cache.path / "__pycache__", *files, *cache.numba_files()):
+        assert cache_module.is_private(path), f"{path} is writable by others"
 
 
 def test_warm_process_does_not_import_sympy(first_build, cache, expected_end) -> None:
@@ -155,6 +167,164 @@ def test_corrupted_numba_cache_is_rebuilt(first_build, cache, expected_end) -> N
     repaired = cache.numba_files()
     assert repaired and all(f.read_bytes()[:17] != b"not a numba index" for f in repaired)
     assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+
+
+def test_a_generated_file_others_could_write_is_rebuilt(first_build, cache,
+                                                      expected_end) -> None:
+    """A group-writable generated module is imported by no one: it is derived again."""
+    (path,) = cache.kernel_files()
+    path.chmod(0o664)
+    report = cache.run()
+    assert report["sympy"] is True
+    np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
+    assert cache_module.is_private(path) and is_intact(path)
+
+
+# ------------------------------------------------ locations that cannot or must not be used
+
+OTHER_UID = 54321  # a uid with no account here
+PROBE = """
+import json, os, sys
+from diffdrive_gym import simulate
+from diffdrive_gym.cache import CacheDirError
+if len(sys.argv) > 1:  # become a user without an account, after the imports (the
+    import pwd  # noqa: F401  interpreter's own files may be readable by root alone)
+    from diffdrive_gym.cache import distribution_version
+    distribution_version("numba")  # imports what the cache key's version lookup needs
+    uid = int(sys.argv[1])
+    os.setgroups([])
+    os.setresgid(uid, uid, uid)
+    os.setresuid(uid, uid, uid)
+try:
+    simulate((24.0, 20.0), 1.0)
+    report = {"error": None}
+except CacheDirError as error:
+    report = {"error": str(error)}
+report["sympy"] = "sympy" in sys.modules
+print(json.dumps(report))
+"""
+needs_root = pytest.mark.skipif(os.geteuid() != 0, reason="needs root: another user's files "
+                                "and a user without a home can only be made by root")
+
+
+def without_permission_override() -> None:
+    """preexec_fn: drop root's CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH, so that file
+    modes bind the process as they bind any user (prctl PR_CAPBSET_DROP; no-op for
+    non-root, whom they bind anyway)."""
+    if os.geteuid() != 0:
+        return
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    for capability in (1, 2):  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH
+        if libc.prctl(24, capability, 0, 0, 0) != 0:  # PR_CAPBSET_DROP
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+
+def probe(env_changes: dict[str, str | None], *args: str, preexec_fn=None) -> dict:
+    """PROBE in a fresh process with ``env_changes`` (None: unset); its report."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")]))}
+    env.pop("NUMBA_CACHE_DIR", None)
+    for name, value in env_changes.items():
+        if value is None:
+            env.pop(name, None)
+        else:
+            env[name] = value
+    done = subprocess.run([sys.executable, "-c", PROBE, *args], env=env, cwd="/",
+                          capture_output=True, text=True, timeout=TIMEOUT,
+                          preexec_fn=preexec_fn)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def assert_refused(report: dict, *fragments: str) -> None:
+    """Refused with a CacheDirError naming the variable, before sympy was imported."""
+    assert report["error"] is not None, "the cache location was accepted"
+    assert cache_module.CACHE_ENV_VAR in report["error"]
+    for fragment in fragments:
+        assert fragment.lower() in report["error"].lower(), report["error"]
+    assert report["sympy"] is False, "the model was derived before the location was checked"
+
+
+def test_a_cache_path_under_a_regular_file_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "file").write_text("not a directory")
+    report = probe({cache_module.CACHE_ENV_VAR: str(tmp_path / "file" / "cache")})
+    assert_refused(report, "cannot be created", "not a directory")
+    report = probe({cache_module.CACHE_ENV_VAR: str(tmp_path / "file")})
+    assert_refused(report, "is not a directory")
+
+
+def test_a_read_only_cache_is_refused_before_deriving(tmp_path: Path) -> None:
+    """An empty read-only directory: nothing can be built there, said at once (root is
+    bound by the mode too, without its override capability)."""
+    read_only = tmp_path / "read_only"
+    read_only.mkdir(mode=0o555)
+    read_only.chmod(0o555)
+    report = probe({cache_module.CACHE_ENV_VAR: str(read_only)},
+                   preexec_fn=without_permission_override)
+    assert_refused(report, "cannot be written")
+    report = probe({cache_module.CACHE_ENV_VAR: str(read_only / "below")},
+                   preexec_fn=without_permission_override)
+    assert_refused(report, "cannot be created")
+
+
+def test_a_read_only_warm_cache_is_used(first_build, cache, expected_end,
+                                        tmp_path: Path) -> None:
+    """A read-only copy of a built cache serves what it holds (no lock, no writes)."""
+    import shutil
+
+    copy = tmp_path / "warm_read_only"
+    shutil.copytree(cache.path, copy)
+    for path in [copy, *copy.rglob("*")]:
+        path.chmod(path.stat().st_mode & ~0o222)
+    report = probe({cache_module.CACHE_ENV_VAR: str(copy)},
+                   preexec_fn=without_permission_override)
+    assert report["error"] is None and report["sympy"] is False
+
+
+@needs_root
+def test_no_home_directory_is_refused_naming_the_variable() -> None:
+    report = probe({"HOME": None, "XDG_CACHE_HOME": None, cache_module.CACHE_ENV_VAR: None},
+                   str(OTHER_UID))
+    assert_refused(report, "no home directory")
+
+
+@pytest.mark.parametrize("loose_bits", [0o020, 0o002], ids=["group-writable", "world-writable"])
+def test_a_cache_others_can_write_is_refused(loose_bits: int, tmp_path: Path) -> None:
+    """As ssh refuses a loose key file: the cache's modules are imported."""
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o755 | loose_bits)
+    report = probe({cache_module.CACHE_ENV_VAR: str(shared)})
+    assert_refused(report, "is writable by", "chmod go-w")
+    numba_dir = tmp_path / "private" / "__pycache__"
+    numba_dir.mkdir(parents=True)
+    numba_dir.parent.chmod(0o700)
+    numba_dir.chmod(0o755 | loose_bits)
+    report = probe({cache_module.CACHE_ENV_VAR: str(numba_dir.parent)})
+    assert_refused(report, "__pycache__", "is writable by")
+
+
+@needs_root
+def test_a_cache_owned_by_another_user_is_refused(tmp_path: Path) -> None:
+    theirs = tmp_path / "theirs"
+    theirs.mkdir(mode=0o755)
+    os.chown(theirs, OTHER_UID, -1)
+    report = probe({cache_module.CACHE_ENV_VAR: str(theirs)})
+    assert_refused(report, f"owned by uid {OTHER_UID}")
+
+
+def test_a_new_cache_directory_is_private(tmp_path: Path) -> None:
+    """Created 0700 with numba's __pycache__, whatever the umask."""
+    target = tmp_path / "new" / "cache"
+    env = {**os.environ, cache_module.CACHE_ENV_VAR: str(target)}
+    code = ("import os; os.umask(0o002); from diffdrive_gym import cache; "
+            "print(cache.private_cache_dir())")
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=TIMEOUT,
+                   cwd=REPO_ROOT)
+    for path in (target, target / "__pycache__"):
+        assert path.stat().st_mode & 0o777 == 0o700
 
 
 # ------------------------------------------------- every input of the module is in the key

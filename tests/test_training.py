@@ -129,6 +129,7 @@ def test_linear_schedule_is_rl_zoos_and_rejects_other_strings() -> None:
 
     schedule = linear_schedule("lin_1e-3")
     assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.0) == 0.0
+    assert schedule(-0.2) == 0.0, "past the budget (SB3's last rollout) it stays at 0"
     for bad in ("1e-3", "lin_x", "exp_1e-3"):
         with pytest.raises(ValueError, match="lin_<number>"):
             linear_schedule(bad)

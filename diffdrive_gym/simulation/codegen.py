@@ -17,7 +17,12 @@ generator (this file), the model and the layout, the named constants, every kern
 source, and the versions of sympy, numba and Python. Any edit of one of them gives a new
 file. numba caches its machine code beside it, so a warm process imports neither sympy
 nor the model. Files are checksummed and written atomically (:mod:`diffdrive_gym.cache`):
-a truncated or corrupted cache is detected and rebuilt.
+a truncated or corrupted cache is detected and rebuilt. The directory must be private
+(:func:`diffdrive_gym.cache.private_cache_dir`), since its files are imported; a generated
+file or numba file that others could have written is rebuilt. Processes that need the
+same missing module build it one at a time under a lock file beside it, so it is derived
+and compiled once and the others load it; a missing module in a directory that cannot be
+written raises :class:`diffdrive_gym.cache.CacheDirError` before sympy is imported.
 
 :func:`plain_kernels` runs the same module text as plain Python (no numba), for
 debugging a kernel with ordinary tools or checking the compiled one against it.
@@ -209,9 +214,27 @@ def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
     return "\n\n".join([header, model_source, *sources])
 
 
+def _numba_files(path: Path) -> list[Path]:
+    return sorted((path.parent / "__pycache__").glob(f"{path.stem}.*"))
+
+
 def _purge_numba_cache(path: Path) -> None:
-    for stale in (path.parent / "__pycache__").glob(f"{path.stem}.*"):
+    for stale in _numba_files(path):
         stale.unlink(missing_ok=True)
+
+
+def _keep_numba_cache_private(path: Path) -> None:
+    """Drop numba's files for ``path`` if anyone else could have written them (numba
+    unpickles them), before the import; after it, take group and other write
+    permission off the ones numba just wrote (it creates them with the umask's mode)."""
+    files = _numba_files(path)
+    if not all(cache.is_private(f) for f in files):
+        _purge_numba_cache(path)
+        return
+    for file in files:
+        mode = file.stat().st_mode
+        if mode & 0o022:
+            file.chmod(mode & ~0o022 & 0o7777)
 
 
 def _import(path: Path, module_name: str) -> ModuleType:
@@ -244,9 +267,13 @@ def module_path(hub_force: str, functions: Sequence[Callable | str],
 
 
 def _ensure_written(path: Path, hub_force: str, block: str, sources: Sequence[str]) -> None:
-    if cache.read_checksummed(path) is None:
-        _purge_numba_cache(path)
-        cache.write_checksummed(path, _module_text(hub_force, block, sources).encode())
+    """Generate ``path`` unless it is there, intact and private; CacheDirError before
+    anything is derived if it must be generated in a directory that cannot be written."""
+    if path.is_file() and cache.is_private(path) and cache.read_checksummed(path) is not None:
+        return
+    cache.require_writable(path.parent)
+    _purge_numba_cache(path)
+    cache.write_checksummed(path, _module_text(hub_force, block, sources).encode())
 
 
 def load_kernels(
@@ -271,14 +298,18 @@ def load_kernels(
     with _lock:
         if request in _loaded:
             return _loaded[request]
-        _ensure_written(path, hub_force, block, sources)
-        try:
-            module = _import(path, module_name)
-        except Exception:
-            # A damaged numba cache (or a file damaged after the check): rebuild once.
-            path.unlink(missing_ok=True)
+        cache.private_cache_dir()
+        with cache.build_lock(path):  # other processes wait here, then load what it built
             _ensure_written(path, hub_force, block, sources)
-            module = _import(path, module_name)
+            _keep_numba_cache_private(path)
+            try:
+                module = _import(path, module_name)
+            except Exception:
+                # A damaged numba cache (or a file damaged after the check): rebuild once.
+                path.unlink(missing_ok=True)
+                _ensure_written(path, hub_force, block, sources)
+                module = _import(path, module_name)
+            _keep_numba_cache_private(path)
         _loaded[request] = module
         return module
 
@@ -292,7 +323,9 @@ def plain_kernels(
     slow, but every kernel can be stepped through in a debugger."""
     path, module_name, sources, block = _module_path(hub_force, functions,
                                                      dict(constants or {}))
-    _ensure_written(path, hub_force, block, sources)
+    cache.private_cache_dir()
+    with cache.build_lock(path):
+        _ensure_written(path, hub_force, block, sources)
     module = ModuleType(f"{module_name}_plain")
     module.PLAIN = True
     exec(compile(cache.read_checksummed(path), str(path), "exec"), module.__dict__)

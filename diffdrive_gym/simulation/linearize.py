@@ -169,7 +169,10 @@ def _cache_path(params: RobotParams, hub_force: str, v_ref: float) -> Path:
 
 
 def _load(path: Path) -> dict[str, np.ndarray] | None:
-    """The cached arrays, or None if the file is missing or fails its checksum."""
+    """The cached arrays, or None if the file is missing or fails its checksum;
+    CacheDirError if the cache directory is not private (see :mod:`diffdrive_gym.cache`)."""
+    if path.parent.exists():
+        cache.check_private_dir(path.parent)
     shapes = {"A": (N_STATES, N_STATES), "B": (N_STATES, N_INPUTS), "state": (N_STATES,),
               "volts": (N_INPUTS,)}
     payload = cache.read_checksummed(path)
@@ -190,6 +193,7 @@ def _save(path: Path, arrays: dict[str, np.ndarray]) -> None:
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     try:
+        cache.private_cache_dir()
         cache.write_checksummed(path, buffer.getvalue())
     except OSError:
         pass
