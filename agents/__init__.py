@@ -18,13 +18,16 @@ the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also tak
 (``DiffDriveLine-v0``) and the path task (``DiffDrivePath-v0``); "ppo" picks the shipped
 policy of the env's task. "rllib" takes ``checkpoint`` (an RLlib checkpoint; needs Ray,
 the ``rllib`` extra). Importing this package never imports torch or ray: "ppo" and
-"rllib" are imported on demand.
+"rllib" are imported on demand, and without their extra installed ``make_agent`` raises
+:class:`MissingExtraError` naming it (``pip install "diffdrive-gym[train]"``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import inspect
+from collections.abc import Iterator
 from typing import Any
 
 from agents.base import Agent
@@ -44,12 +47,47 @@ AGENT_NAMES: tuple[str, ...] = tuple(name for name in AGENTS if name not in OPTI
 """The agents ``make_agent(name)`` builds from the env's settings alone."""
 
 
+EXTRAS: dict[str, str] = {
+    "stable_baselines3": "train", "torch": "train", "yaml": "train", "matplotlib": "train",
+    "tensorboard": "train", "ray": "rllib", "onnx": "export", "onnxruntime": "export",
+    "pygame": "render", "moviepy": "render",
+}
+"""A module imported on demand -> the extra of diffdrive-gym (pyproject.toml) installing it."""
+
+
+class MissingExtraError(ModuleNotFoundError):
+    """A module that an extra of diffdrive-gym installs is missing; the message names the
+    extra and the command that installs it."""
+
+
+@contextlib.contextmanager
+def extra_needed_by(needed_by: str) -> Iterator[None]:
+    """Turn a ModuleNotFoundError in the block, for a module an extra installs
+    (:data:`EXTRAS`), into a :class:`MissingExtraError` saying that ``needed_by`` needs it
+    and which extra to install; any other passes unchanged."""
+    try:
+        yield
+    except MissingExtraError:
+        raise
+    except ModuleNotFoundError as error:
+        module = (error.name or "").partition(".")[0]
+        extra = EXTRAS.get(module)
+        if extra is None:
+            raise
+        where = (" (in a virtual environment of its own: Ray pins gymnasium)"
+                 if extra == "rllib" else "")
+        raise MissingExtraError(f"{needed_by} needs {module}, which the {extra!r} extra "
+                                f"installs: pip install \"diffdrive-gym[{extra}]\"{where}",
+                                name=error.name) from error
+
+
 def agent_class(name: str) -> type:
     """The class behind an agent name (imports its module), or ValueError listing names."""
     if not isinstance(name, str) or name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; choose one of {list(AGENTS)}")
     module, cls = AGENTS[name]
-    return getattr(importlib.import_module(module), cls)
+    with extra_needed_by(f"the {name!r} agent"):
+        return getattr(importlib.import_module(module), cls)
 
 
 def _keywords(function: Any) -> list[str]:
@@ -67,7 +105,9 @@ def make_agent(name: str, env: Any = None, **kwargs: Any) -> Agent:
     unknown = sorted(set(kwargs) - set(allowed))
     if unknown:
         raise ValueError(f"agent {name!r} got unknown keyword(s) {unknown}; allowed: {allowed}")
-    return cls(env, **kwargs)
+    with extra_needed_by(f"the {name!r} agent"):
+        return cls(env, **kwargs)
 
 
-__all__ = ["AGENT_NAMES", "OPTIONAL_AGENTS", "Agent", "agent_class", "make_agent"]
+__all__ = ["AGENT_NAMES", "EXTRAS", "OPTIONAL_AGENTS", "Agent", "MissingExtraError",
+           "agent_class", "extra_needed_by", "make_agent"]

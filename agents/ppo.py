@@ -19,6 +19,8 @@ MODEL_FILE = "ppo_diffdrive.zip"
 STATS_FILE = "ppo_diffdrive_vecnormalize.pkl"
 STATS_NAME = "vecnormalize.pkl"
 """The statistics' file name that ``scripts/train_ppo.py`` writes beside ``model.zip``."""
+STATS_SUFFIX = "_vecnormalize.pkl"
+"""``<stem>_vecnormalize.pkl``: the statistics beside the shipped models, best/ and checkpoints."""
 
 
 SHIPPED_ENV_ID = "DiffDriveLine-v1"
@@ -51,7 +53,7 @@ def shipped_policy_files(env_id_or_task: Any = None) -> tuple[Path, Path]:
                          f"{sorted(SHIPPED_POLICIES)} (give model_path=)")
     root = Path(__file__).resolve().parent / POLICY_DIR  # package data, installed with agents
     stem = SHIPPED_POLICIES[key]
-    return root / f"{stem}.zip", root / f"{stem}_vecnormalize.pkl"
+    return root / f"{stem}.zip", root / f"{stem}{STATS_SUFFIX}"
 
 
 def _env_id(env: Any) -> str | None:
@@ -61,6 +63,15 @@ def _env_id(env: Any) -> str | None:
 
     spec = getattr(unwrap_env(env), "spec", None)
     return getattr(spec, "id", None)
+
+
+def stats_path_beside(model_path: str | os.PathLike) -> Path:
+    """The VecNormalize statistics saved beside a model: ``<stem>_vecnormalize.pkl`` if
+    there is one (the shipped files', best/'s and the checkpoints' naming), else
+    ``vecnormalize.pkl`` (beside train_ppo.py's final ``model.zip``)."""
+    model_path = Path(model_path)
+    beside = model_path.with_name(model_path.stem + STATS_SUFFIX)
+    return beside if beside.is_file() else model_path.with_name(STATS_NAME)
 
 
 def metadata_path(model_path: str | os.PathLike) -> Path:
@@ -154,17 +165,17 @@ class PPOAgent(Agent):
     def __init__(self, env: Any = None, *, model_path: str | os.PathLike | None = None,
                  stats_path: str | os.PathLike | None = None, **settings: Any) -> None:
         super().__init__(env, **settings)
-        from stable_baselines3 import PPO
+        from agents import extra_needed_by
+
+        with extra_needed_by("the 'ppo' agent"):
+            from stable_baselines3 import PPO
 
         if model_path is None:
             env_id = _env_id(env)
             model_path, default_stats = shipped_policy_files(
                 env_id if env_id in SHIPPED_POLICIES else self.settings.task)
-        else:  # the shipped naming (<model>_vecnormalize.pkl), else train_ppo.py's
-            default_stats = Path(model_path).with_name(Path(model_path).stem
-                                                       + "_vecnormalize.pkl")
-            if not default_stats.is_file():
-                default_stats = Path(model_path).with_name(STATS_NAME)
+        else:
+            default_stats = stats_path_beside(model_path)
         model_path = Path(model_path)
         stats_path = Path(stats_path or default_stats)
         for name, path in (("model_path", model_path), ("stats_path", stats_path)):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 
+from agents import MissingExtraError, extra_needed_by
 from diffdrive_zoo import PROGRAMS
 
 
@@ -20,7 +21,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"diffdrive-zoo: unknown program {name!r}; programs: {', '.join(PROGRAMS)}",
               file=sys.stderr)
         return 2
-    return int(importlib.import_module(PROGRAMS[name]).main(rest) or 0)
+    try:
+        with extra_needed_by(f"diffdrive-zoo {name}"):
+            return int(importlib.import_module(PROGRAMS[name]).main(rest) or 0)
+    except MissingExtraError as error:
+        print(f"diffdrive-zoo: {error}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

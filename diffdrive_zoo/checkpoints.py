@@ -37,12 +37,11 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from agents.ppo import STATS_NAME, metadata_path
+from agents.ppo import STATS_NAME, STATS_SUFFIX, metadata_path
 from diffdrive_gym.cache import save_atomically_together
 
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_PREFIX = "ppo"  # SB3's CheckpointCallback naming: ppo_<steps>_steps.zip
-STATS_SUFFIX = "_vecnormalize.pkl"
 STATE_SUFFIX = "_state.pkl"
 STATE_FORMAT = 1
 _CHECKPOINT_NAME = re.compile(rf"{CHECKPOINT_PREFIX}_(\d+)_steps\.json")

@@ -138,27 +138,34 @@ def reference_points(env: gym.Env) -> np.ndarray | None:
     return None if points is None else np.array(points)
 
 
+def evaluate_agent(env: gym.Env, agent: Any, n_random: int
+                   ) -> tuple[list[Episode], dict[str, float]]:
+    """One agent on :func:`evaluation_set` in ``env`` (DiffDriveLine-v0): its episodes
+    and its table row (means over episodes unless named otherwise)."""
+    v_ref = env.unwrapped.task.v_ref
+    start = time.perf_counter()
+    runs = [run_episode(env, agent, label, options)
+            for label, options in evaluation_set(n_random)]
+    elapsed = time.perf_counter() - start
+    per_episode = [run.metrics(v_ref) for run in runs]
+    table = {key: float(np.mean([m[key] for m in per_episode])) for key in per_episode[0]}
+    table["terminations"] = int(sum(m["terminated"] for m in per_episode))
+    del table["terminated"]
+    table["max_ss_rms_cte_m"] = float(max(m["ss_rms_cte_m"] for m in per_episode))
+    table["post_case_ss_rms_cte_m"] = per_episode[0]["ss_rms_cte_m"]
+    table["post_case_final_y_m"] = float(runs[0].pose[-1, 1])
+    table["episodes"] = len(runs)
+    table["eval_wall_s"] = elapsed
+    return runs, table
+
+
 def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
              ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, float]]]:
     env = gym.make(diffdrive_gym.ENV_ID)
-    v_ref = env.unwrapped.task.v_ref
     episodes, summary = {}, {}
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
-        start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options)
-                for label, options in evaluation_set(n_random)]
-        elapsed = time.perf_counter() - start
-        per_episode = [run.metrics(v_ref) for run in runs]
-        table = {key: float(np.mean([m[key] for m in per_episode])) for key in per_episode[0]}
-        table["terminations"] = int(sum(m["terminated"] for m in per_episode))
-        del table["terminated"]
-        table["max_ss_rms_cte_m"] = float(max(m["ss_rms_cte_m"] for m in per_episode))
-        table["post_case_ss_rms_cte_m"] = per_episode[0]["ss_rms_cte_m"]
-        table["post_case_final_y_m"] = float(runs[0].pose[-1, 1])
-        table["episodes"] = len(runs)
-        table["eval_wall_s"] = elapsed
-        episodes[name], summary[name] = runs, table
+        episodes[name], summary[name] = evaluate_agent(env, agent, n_random)
     env.close()
     return episodes, summary
 
@@ -323,19 +330,26 @@ def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_rando
                   ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]]]:
     """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes)."""
     env = gym.make(PATH_ENV_ID)
-    task = env.unwrapped.task
-    duration = env.spec.max_episode_steps * task.control_dt
     episodes, summary = {}, {}
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
-        start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options, seed)
-                for label, options, seed in path_evaluation_set(n_random)]
-        table = summarise_path(runs, task.v_ref, duration)
-        table["eval_wall_s"] = time.perf_counter() - start
-        episodes[name], summary[name] = runs, table
+        episodes[name], summary[name] = evaluate_agent_path(env, agent, n_random)
     env.close()
     return episodes, summary
+
+
+def evaluate_agent_path(env: gym.Env, agent: Any, n_random: int
+                        ) -> tuple[list[Episode], dict[str, Any]]:
+    """One agent on :func:`path_evaluation_set` in ``env`` (DiffDrivePath-v0): its
+    episodes and its table row (:func:`summarise_path`)."""
+    task = env.unwrapped.task
+    duration = env.spec.max_episode_steps * task.control_dt
+    start = time.perf_counter()
+    runs = [run_episode(env, agent, label, options, seed)
+            for label, options, seed in path_evaluation_set(n_random)]
+    table = summarise_path(runs, task.v_ref, duration)
+    table["eval_wall_s"] = time.perf_counter() - start
+    return runs, table
 
 
 PATH_COLUMNS = [

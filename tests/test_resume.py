@@ -148,8 +148,27 @@ def test_a_resumed_run_is_bitwise_the_uninterrupted_one(killed_and_resumed,
 
 
 def test_two_runs_with_one_seed_are_bitwise_equal(uninterrupted, tmp_path: Path) -> None:
+    """And ``diffdrive-zoo compare`` says so (main.sh's check of the retrained policy)."""
     train(*RUN, "--out", str(tmp_path))
     assert_bitwise_equal(saved_run(tmp_path), saved_run(uninterrupted))
+    done = train("-m", "diffdrive_zoo", "compare", str(tmp_path / "model.zip"), "--against",
+                 str(uninterrupted / "model.zip"))
+    assert "network weights: bitwise equal" in done.stdout
+    assert "normalisation statistics: bitwise equal" in done.stdout
+    assert "| this model |" not in done.stdout  # no evaluation needed
+
+
+def test_compare_evaluates_a_policy_that_differs_from_the_shipped_one(uninterrupted,
+                                                                      tmp_path: Path) -> None:
+    train("-m", "diffdrive_zoo", "compare", str(uninterrupted / "model.zip"), "--episodes",
+          "1", "--out", str(tmp_path))
+    report = json.loads((tmp_path / "compare.json").read_text())
+    assert report["shipped"].endswith("ppo_diffdrive.zip")  # DiffDriveLine-v0's
+    assert not report["bitwise_equal"] and report["weights"]["largest_difference"] > 0
+    assert set(report["evaluation"]) == {"shipped", "this model"}
+    assert all(row["episodes"] == 2 for row in report["evaluation"].values())
+    text = (tmp_path / "compare.md").read_text()
+    assert "network weights: differ" in text and "| shipped |" in text
 
 
 def test_every_checkpoint_and_best_load_as_agents(uninterrupted) -> None:
