@@ -14,7 +14,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -87,8 +86,9 @@ class RunEvalCallback(EvalCallback):
 
 class RunCheckpointCallback(BaseCallback):
     """A checkpoint (:func:`diffdrive_zoo.checkpoints.save_checkpoint`) at the first
-    rollout start at or after every ``every`` env steps: between two PPO updates, where
-    the rollout buffer is empty, so nothing SB3 holds is lost. Keeps the newest ``keep``.
+    rollout start at or after every ``every`` env steps, and at the end: between two PPO
+    updates, where the rollout buffer is empty, so nothing SB3 holds is lost. Keeps the
+    newest ``keep``.
     """
 
     def __init__(self, directory: Path, every: int, keep: int,
@@ -105,9 +105,16 @@ class RunCheckpointCallback(BaseCallback):
         self.next_at = (self.model.num_timesteps // self.every + 1) * self.every
 
     def _on_rollout_start(self) -> None:
+        if self.model.num_timesteps >= self.next_at:
+            self.save()
+
+    def _on_training_end(self) -> None:
+        """The last update's state too, so --resume can extend a finished run."""
+        if not Checkpoint(self.directory, self.model.num_timesteps).is_complete():
+            self.save()
+
+    def save(self) -> None:
         steps = self.model.num_timesteps
-        if steps < self.next_at:
-            return
         save_checkpoint(self.model, Checkpoint(self.directory, steps), self.metadata,
                         self.evaluation.history)
         rotate(self.directory, self.keep)
@@ -115,9 +122,3 @@ class RunCheckpointCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
-
-
-def evaluation_means(path: Path) -> np.ndarray:
-    """The mean reward of each evaluation in an ``evaluations.npz``."""
-    with np.load(path) as data:
-        return np.asarray(data["results"]).mean(axis=1)

@@ -96,7 +96,7 @@ def compare(model_path: Path, against: Path | None, n_random: int | None) -> dic
         label = "shipped"
     else:
         other_model, other_stats, env_id = against, stats_path_beside(against), None
-        label = "against"
+        label = "other"
     report: dict[str, Any] = {
         "model": str(model_path), label: str(other_model), "env_id": env_id,
         "weights": difference(policy_weights(model_path), policy_weights(other_model)),
@@ -116,9 +116,10 @@ def compare(model_path: Path, against: Path | None, n_random: int | None) -> dic
 
 
 def describe(report: dict[str, Any]) -> str:
-    other = "shipped" if "shipped" in report else "against"
-    lines = [f"{report['model']} against the {other} {report[other]}"
-             + (f" ({report['env_id']})" if report.get("env_id") else "") + ":"]
+    other = "shipped" if "shipped" in report else "other"
+    lines = [f"{report['model']} against {'the shipped ' if other == 'shipped' else ''}"
+             f"{report[other]}" + (f" ({report['env_id']})" if report.get("env_id") else "")
+             + ":"]
     for part, name in (("weights", "network weights"), ("statistics", "normalisation statistics")):
         d = report[part]
         lines.append(f"  {name}: bitwise equal" if d["bitwise_equal"] else

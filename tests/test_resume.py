@@ -172,12 +172,13 @@ def test_compare_evaluates_a_policy_that_differs_from_the_shipped_one(uninterrup
 
 
 def test_every_checkpoint_and_best_load_as_agents(uninterrupted) -> None:
-    """Rotated to the newest two; each, and best/, is a model with its statistics and
-    JSON beside it, which PPOAgent loads as it is and which acts as the model does."""
+    """Taken every 2048 steps and at the end, rotated to the newest two; each, and
+    best/, is a model with its statistics and JSON beside it, which PPOAgent loads as it
+    is and which acts as the model does."""
     from stable_baselines3 import PPO
 
     kept = checkpoints.checkpoints(uninterrupted / checkpoints.CHECKPOINT_DIR)
-    assert [c.steps for c in kept] == [4096, 6144]
+    assert [c.steps for c in kept] == [6144, 8192]
     assert sorted(p.name for p in kept[0].directory.iterdir()) == sorted(
         p.name for c in kept for p in c.files())
     env = gym.make(diffdrive_gym.ENV_ID)
