@@ -37,7 +37,7 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from agents.ppo import STATS_NAME, STATS_SUFFIX, metadata_path
+from agents.ppo import STATS_SUFFIX, metadata_path
 from diffdrive_gym.cache import save_atomically_together
 
 CHECKPOINT_DIR = "checkpoints"
@@ -229,6 +229,6 @@ def read_state(checkpoint: Checkpoint) -> dict[str, Any]:
         return pickle.load(handle)
 
 
-__all__ = ["CHECKPOINT_DIR", "STATS_NAME", "Checkpoint", "checkpoints", "newest_checkpoint",
+__all__ = ["CHECKPOINT_DIR", "Checkpoint", "checkpoints", "newest_checkpoint",
            "read_state", "restore_training_state", "rotate", "save_checkpoint", "save_policy",
            "stats_beside"]
