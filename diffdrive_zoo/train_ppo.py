@@ -191,14 +191,16 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
         settings = {name: getattr(args, name) for name in SETTINGS}
         settings["timesteps"] = int(args.timesteps or entry["n_timesteps"])
         settings["n_envs"] = int(args.n_envs or entry["n_envs"])
+        settings["threads"] = args.threads or 1
         return {**settings, "config": str(args.config), "entry": entry}
     path = Path(args.resume) / SETTINGS_FILE
     if not path.is_file():
         raise SystemExit(f"train_ppo: --resume {args.resume}: no {SETTINGS_FILE} there (not "
                          "a run directory of this train_ppo)")
     settings = json.loads(path.read_text())
-    if args.timesteps is not None:
-        settings["timesteps"] = args.timesteps
+    for name in ("timesteps", "threads"):
+        if getattr(args, name) is not None:
+            settings[name] = getattr(args, name)
     return settings
 
 
@@ -223,6 +225,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Train with ``settings`` (:func:`run_settings`) in ``out``, from the newest complete
+    checkpoint if ``args.resume``, and write the final model and the summary."""
     hyperparams = parse_hyperparams(settings["entry"])
     for key in ("n_envs", "n_timesteps"):
         hyperparams.pop(key, None)
@@ -231,7 +235,7 @@ def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dic
     policy = hyperparams.pop("policy")
     env_kwargs = dict(hyperparams.pop("env_kwargs", None) or {})
     wrappers = vec_env_wrappers(hyperparams.pop("vec_env_wrapper", None))
-    torch.set_num_threads(args.threads)
+    torch.set_num_threads(settings["threads"])
 
     env = make_env(env_id, n_envs, normalize, training=True, seed=settings["seed"],
                    env_kwargs=env_kwargs, wrappers=wrappers)
@@ -275,7 +279,7 @@ def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dic
         "wall_time_s": wall,
         "steps_per_s": (model.num_timesteps - (resumed_from or 0)) / wall,
         "best_mean_eval_reward": float(evaluation.best_mean_reward),
-        "config": settings["config"], "torch_threads": args.threads,
+        "config": settings["config"], "torch_threads": settings["threads"],
         "env_kwargs": env_kwargs,
         "vec_env_wrapper": [{f"{cls.__module__}.{cls.__qualname__}": kwargs}
                             for cls, kwargs in wrappers],
@@ -296,8 +300,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--resume", default=None, metavar="RUN_DIR",
                         help="continue the run in RUN_DIR from its newest complete "
                              "checkpoint, with its own settings (--timesteps may extend it)")
-    parser.add_argument("--threads", type=int, default=1,
-                        help="torch threads (1 leaves a core for the env on 2 cores)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch threads (default 1, which leaves a core for the env on "
+                             "2 cores; a resumed run keeps its own unless given: another "
+                             "count may change the result's last bits)")
     parser.add_argument("--eval-every", type=int, default=50_000, help="env steps")
     parser.add_argument("--eval-episodes", type=int, default=16)
     parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps")

@@ -134,8 +134,10 @@ def test_every_id_and_agent_works_from_the_installed_package(installed) -> None:
 
 
 def test_the_programs_run_from_the_installed_package(installed) -> None:
-    """Training (and resuming), evaluation, the comparison, export and the post's table,
-    each by its console-script name, from a directory outside the repository."""
+    """Training (and resuming), evaluation, the comparison, the robustness table, export
+    and the post's table, each by its console-script name (the post's also as ``python -m
+    diffdrive_zoo``), from a directory outside the repository; the Ray programs need the
+    rllib venv (tests_rllib)."""
     cwd, env = installed["cwd"], installed["env"]
     zoo = str(installed["venv"] / "bin" / "diffdrive-zoo")
     short = ["--n-envs", "4", "--eval-every", "512", "--eval-episodes", "1",
@@ -151,6 +153,9 @@ def test_the_programs_run_from_the_installed_package(installed) -> None:
     assert "| ppo |" in done.stdout and (cwd / "outputs" / "eval" / "results.json").is_file()
     done = run([zoo, "compare", "run/model.zip", "--episodes", "1"], cwd, env)
     assert "| shipped |" in done.stdout
+    run([zoo, "robustness", "--agents", "lqr", "--episodes", "1", "--out", "robustness"],
+        cwd, env)
+    assert (cwd / "robustness" / "robustness.json").is_file()
     run([zoo, "export", "--out", "exported"], cwd, env)
     for name in ("diffdrive_model.h", "diffdrive_controllers.h", "ppo_policy.onnx"):
         assert (cwd / "exported" / name).stat().st_size > 0, name
