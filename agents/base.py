@@ -102,6 +102,7 @@ class EnvSettings:
 
     @property
     def observation_names(self) -> tuple[str, ...]:
+        """The env's observation components, in order."""
         return tuple(self.observation_index)
 
     @property
@@ -219,6 +220,7 @@ class Integrator:
         self.reset()
 
     def reset(self) -> None:
+        """Zero the integral; the next :meth:`update` only starts integrating."""
         self.value = 0.0
         self._started = False
 
@@ -267,6 +269,7 @@ class Agent(abc.ABC):
 
     @property
     def n_observations(self) -> int:
+        """The length of the observation the agent takes (the env's observation names)."""
         return len(self.settings.observation_names)
 
     @abc.abstractmethod

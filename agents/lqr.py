@@ -195,7 +195,7 @@ class LQRAgent(Agent):
     the linearisation about straight driving; the path's errors (e, psi against the
     tangent) take the place of (y, theta), and the operating point is moved to the turn
     the path asks for: wheel rates phi_i' = v_ref / r +- w v_ref k / r (yaw rate v_ref k,
-    :meth:`Agent.turn_wheel_rates`), voltages V_i = V0_i + K_i (phi_i' - v_ref / r).
+    :meth:`~agents.base.Agent.turn_wheel_rates`), voltages V_i = V0_i + K_i (phi_i' - v_ref / r).
     The feedback acts on the deviations from that turning state, so on a constant-radius
     arc it sees what it sees on the line. What the straight-line model misses is left
     to the feedback: in a steady turn the motors carry no current for d = 0 (checked

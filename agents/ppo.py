@@ -80,7 +80,7 @@ def command_history_length(env: Any) -> int:
 
 
 def residual_entry(env: Any) -> dict[str, Any] | None:
-    """The :class:`agents.residual.LQRResidual` in an SB3 wrapper chain as its metadata
+    """The :class:`agents.residual_wrapper.LQRResidual` in an SB3 wrapper chain as its metadata
     entry (``{"base": "lqr", "scale": s}``), else None."""
     from stable_baselines3.common.vec_env import unwrap_vec_wrapper
 
@@ -145,8 +145,8 @@ class PPOAgent(Agent):
     which :meth:`reset` forgets. A residual policy (``residual`` there;
     :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
     is given the observation, the LQR's command and the older residuals, and the action
-    is the LQR's plus ``scale`` times the network's. :attr:`last_input` is what the
-    network was last given.
+    is the LQR's plus ``scale`` times the network's. ``last_input`` is what the
+    network was last given ((n_inputs,) float32, before normalisation).
     """
 
     name = "ppo"

@@ -106,13 +106,13 @@ def pursuit_curvature(x: np.ndarray, y: np.ndarray, cross_track: float, heading:
 class PurePursuitAgent(Agent):
     """Pure pursuit on the local path rebuilt from the observation, plus a speed PI loop.
 
-    Per step (units SI; see :class:`PurePursuitGains` and the module docstring):
+    Per step (units SI; see ``PurePursuitGains`` and the module docstring)::
 
         path ahead     (x, y)(s) from k(s) of the preview (straight on the line task)
         curvature      kappa = 2 l / L^2, l the look-ahead point's offset to the left
                        of the robot's heading, L = ``lookahead``
         yaw rate       w = v_ref kappa + ki Y,  Y = int (w_prev - yaw rate) dt
-        speed command  u = v_ref - kp (v - v_ref) - ki Z   (as :class:`agents.pid.PIDAgent`)
+        speed command  u = v_ref - kp (v - v_ref) - ki Z   (as agents.pid.PIDAgent)
         wheel rates    phi1' = (u + w_half w) / r,  phi2' = (u - w_half w) / r
         voltages       V_i = K_i phi_i'  (nominal K_i)
 

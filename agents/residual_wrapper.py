@@ -24,7 +24,7 @@ class LQRResidual(VecEnvWrapper):
     Observations: the wrapped one (n_obs,) followed by the LQR's command for it (2,), in
     [-1, 1]; ``terminal_observation`` of an ending episode likewise (the LQR's command
     for the last observation). Actions: the residual r, clipped to [-1, 1]; the env is
-    given :func:`compose` (base, r, scale). One LQR per env, reset at every episode
+    given :func:`~agents.residual.compose` (base, r, scale). One LQR per env, reset at every episode
     start (``reset``, an autoreset, ``env_method("reset")``, which returns what the
     wrapped env returns, as for every SB3 wrapper). Put it directly on the
     diffdrive-gym ``VecEnv`` (under ``CommandHistory`` and ``VecNormalize``): the LQR

@@ -6,7 +6,8 @@ everything that determines their content (:func:`content_key`). Each file starts
 one-line header carrying the SHA-256 of the rest, so a truncated or corrupted file is
 detected (:func:`read_checksummed` returns None) and rebuilt. Every write, here and in
 the scripts that save models and results, goes through :func:`write_atomically`: a
-temporary file in the same directory, flushed, then ``os.replace``d over the target, so
+temporary file in the same directory, flushed, then moved over the target with
+``os.replace``, so
 a reader never sees half a file, even when two processes build the same entry at once.
 """
 

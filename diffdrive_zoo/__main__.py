@@ -20,7 +20,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"diffdrive-zoo: unknown program {name!r}; programs: {', '.join(PROGRAMS)}",
               file=sys.stderr)
         return 2
-    return int(importlib.import_module(PROGRAMS[name]).main(rest) or 0)
+    program, sys.argv[0] = sys.argv[0], f"diffdrive-zoo {name}"  # argparse's usage line
+    try:
+        return int(importlib.import_module(PROGRAMS[name]).main(rest) or 0)
+    finally:
+        sys.argv[0] = program
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ shared step (:mod:`diffdrive_gym.engine.step`) calls, from the task's terms:
 - ``reference_errors``: the task's reference geometry.
 
 The terms' own settings and the reward weights are not baked into the source: they are
-read from one float64 vector ``q`` (:attr:`TaskKernels.q`) through named constants
+read from one float64 vector ``q`` (``TaskKernels.q``) through named constants
 (``Q_OBS_<TERM>_<PARAM>``, ``Q_REWARD_...``, ``Q_DONE_...``, ``W_<REWARD TERM>``), so
 changing a weight or a limit between episodes needs no recompilation. Observation and
 reward-term slots are named ``OBS_<TERM>`` and ``RT_<TERM>``.

@@ -2,7 +2,7 @@
 
 Each term is one small ``@kernel`` function with a name, a docstring that states its
 unit, and its own settings (``params``, passed to the function after the fixed
-arguments, in order). Every term function has the signature
+arguments, in order). Every term function has the signature::
 
     term(s, p, settings, errors, memory, action, *params) -> float
 

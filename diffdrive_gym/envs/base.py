@@ -111,6 +111,7 @@ class TaskEnvMixin:
 
     @property
     def hub_force(self) -> str:
+        """The hub-force law, "wheel" (tau / r) or "post" (the post's r * tau)."""
         return self.batch.hub_force
 
     @property

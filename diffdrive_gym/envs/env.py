@@ -40,6 +40,12 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode: the observation float32 (n_obs,) and the info dict.
+
+        ``seed`` seeds the env's generator (``np_random``); ``options`` are the task's
+        reset options (e.g. ``{"motor_constants": (1.0, 0.99), "initial_pose": (x, y,
+        theta)}``); unknown keys or bad values raise ValueError.
+        """
         checked = self.task.check_options(options)
         super().reset(seed=seed)
         self.batch.reset_row(0, self.np_random, checked)
@@ -50,6 +56,9 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         return self.batch.obs[0].copy(), self.batch.infos(0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply ``action`` (2,) in [-1, 1] (clipped; the voltages over ``v_max``) for one
+        ``control_dt``: observation float32 (n_obs,), reward, terminated, truncated (always
+        False here: the registration's ``TimeLimit`` truncates), info."""
         batch = self.batch
         batch.step(as_action_array(action, (2,))[None])
         if self.render_mode == "human":
@@ -58,10 +67,12 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
                 batch.infos(0))
 
     def render(self) -> np.ndarray | None:
+        """"rgb_array": a uint8 (height, width, 3) frame; "human": draw the window, None."""
         if self.render_mode is None:
             self._warn_no_render_mode()
             return None
         return self._draw(0, self.render_mode)
 
     def close(self) -> None:
+        """Close the renderer (and its window)."""
         self._close_renderers()

@@ -103,6 +103,13 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
               ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start new episodes: observations float32 (num_envs, n_obs) and the infos.
+
+        ``seed``: an int s (env i gets s + i), or one int or None per env. ``options``:
+        one dict for every env or a list of ``num_envs`` dicts (the task's reset options);
+        ``{"reset_mask": mask}`` (bool (num_envs,)) resets only those envs. Infos are
+        arrays with a leading ``num_envs`` axis, each beside its ``_key`` mask.
+        """
         n = self.num_envs
         mask = self._all_true
         if isinstance(options, dict) and "reset_mask" in options:
@@ -138,6 +145,12 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
 
     def step(self, actions: Any
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every env with ``actions`` (num_envs, 2) in [-1, 1] (clipped).
+
+        Returns observations float32 (num_envs, n_obs), rewards float64 (num_envs,),
+        terminated and truncated bool (num_envs,) and the infos (arrays with ``_key``
+        masks); ended envs restart as ``autoreset_mode`` says.
+        """
         batch = self.batch
         actions = as_action_array(actions, (self.num_envs, 2))
         restarting = np.flatnonzero(self._ended)
@@ -239,6 +252,8 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
     # Rendering --------------------------------------------------------------------------------
 
     def render(self) -> tuple[np.ndarray, ...] | None:
+        """"rgb_array": one uint8 (height, width, 3) frame per env (env 0's only with
+        ``render_envs="first"``); "human": the frames tiled in a window, None."""
         if self.render_mode is None:
             self._warn_no_render_mode()
             return None
@@ -260,6 +275,7 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
         return state
 
     def close_extras(self, **kwargs: Any) -> None:
+        """Close the renderers and the window (``close()`` calls this)."""
         self._close_renderers()
         if self._window is not None:
             self._window.close()

@@ -17,7 +17,13 @@ from diffdrive_gym.validation import finite_number, finite_vector
 @dataclasses.dataclass(frozen=True)
 class LineTask(TrackingTask):
     """Follow the straight line through ``line_point`` (m) along ``line_heading`` (rad,
-    0 = +x), driving in its direction; see :class:`TrackingTask` for the rest."""
+    0 = +x), driving in its direction; see
+    :class:`~diffdrive_gym.tasks.tracking.task.TrackingTask` for the rest.
+
+    Attributes:
+        line_point: (x, y) m, a point of the line (the start's projection onto it).
+        line_heading: rad, the line's direction (0: along +x), driven forwards.
+    """
 
     line_point: tuple[float, float] = (0.0, 0.0)
     line_heading: float = 0.0

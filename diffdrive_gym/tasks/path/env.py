@@ -24,6 +24,10 @@ class DiffDrivePathEnv(DiffDriveEnv):
     cubic spline through them (see ``PathTask``); ``diffdrive_gym.tasks.path.geometry`` has
     ``circle_waypoints``, ``figure_eight_waypoints`` and ``sine_lane_waypoints``.
 
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: motor voltages V_i = a_i * ``v_max`` (24 V), clipped to
+    [-1, 1], as on the line.
+
     ## Errors
     Against the nearest point of the path, searched near the last match (O(1) per step;
     the whole path once after a reset): signed cross-track error (left > 0), heading error
@@ -37,6 +41,13 @@ class DiffDrivePathEnv(DiffDriveEnv):
 
     ## Reward
     {reward_table}
+
+    ## Starting state
+    At rest at the path's first point, offset across it uniform in +-``start_offset``
+    (0.5 m) and turned by a heading error uniform in +-``start_heading`` (0.3 rad), K1
+    and K2 independently uniform in ``motor_constant_range``. ``reset(options=...)``
+    takes ``"path"`` (waypoints), ``"motor_constants"`` and ``"initial_pose"`` as on the
+    line.
 
     ## Episode end
     {termination_table}

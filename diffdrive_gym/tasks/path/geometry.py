@@ -119,16 +119,17 @@ _SUBDIVISIONS = 8  # quadrature intervals per spline piece
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Path:
-    """A path sampled at uniform arc length.
+    """A path sampled at uniform arc length; the arrays have shape (n,) and are read-only.
 
-    Attributes (arrays of shape (n,), read-only):
+    Attributes:
         x, y: m, sample positions.
         heading: rad, tangent angle, unwrapped (continuous along the path).
         curvature: 1/m, signed, > 0 turning left (counter-clockwise).
         s: m, arc length of each sample, ``i * ds``.
-    ds: m, the actual spacing (<= the requested one). length: m, total arc length
-    (closed: including the segment from the last sample back to the first).
-    closed: the curve is a loop; its samples cover one lap, the first is not repeated.
+        ds: m, the actual spacing (<= the requested one).
+        length: m, total arc length (closed: including the segment from the last sample
+            back to the first).
+        closed: the curve is a loop; its samples cover one lap, the first is not repeated.
     """
 
     x: np.ndarray

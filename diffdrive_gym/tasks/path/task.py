@@ -1,7 +1,7 @@
 """The path-following task: a smooth curved path instead of the line.
 
-Everything but the reference is the line task's (:class:`~diffdrive_gym.tasks.tracking.task.
-TrackingTask`): the same motor mismatch, start spread, reward and terminations, measured
+Everything but the reference is the line task's
+(:class:`~diffdrive_gym.tasks.tracking.task.TrackingTask`): the same motor mismatch, start spread, reward and terminations, measured
 against the path (:mod:`diffdrive_gym.tasks.path.geometry`), plus a preview of the path's
 curvature so a memoryless policy can steer into a turn before it reaches it.
 """
@@ -97,7 +97,8 @@ def curvature_reading(s, p, settings, errors, memory, action, slot, scale):
 
 @dataclasses.dataclass(frozen=True)
 class PathTask(TrackingTask):
-    """Follow a smooth curved path at ``v_ref``; see :class:`TrackingTask` for the rest.
+    """Follow a smooth curved path at ``v_ref``; see
+    :class:`~diffdrive_gym.tasks.tracking.task.TrackingTask` for the rest.
 
     Attributes:
         max_curvature: 1/m, bound of the random paths' curvature (default 0.3: radius

@@ -129,8 +129,9 @@ def effort_penalty(s, p, settings, errors, memory, action):
 
 @kernel()
 def action_rate_penalty(s, p, settings, errors, memory, action, scale):
-    """1 - exp(-rate / scale), rate = (abs(a1 - a1_prev) + abs(a2 - a2_prev)) / 2 per step,
-    in [0, 1): how much the commanded action changed."""
+    """1 - exp(-rate / scale), rate = (abs(a1 - a1_prev) + abs(a2 - a2_prev)) / 2 per step.
+
+    In [0, 1): how much the commanded action changed since the last step."""
     rate = 0.5 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
                   + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
     return 1.0 - math.exp(-rate / scale)
