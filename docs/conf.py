@@ -40,6 +40,7 @@ extensions = [
     "offline_math",
     "envpages",  # one page per registered id, written at build time
     "programs",  # diffdrive-zoo command lines from the programs
+    "layout",  # the code layout, listed from the code
     "livedemo",
 ]
 

@@ -23,7 +23,7 @@ INLINE_SIZE = 11.0  # pt, about the theme's body text
 BLOCK_SIZE = 13.0
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def render(latex: str, size: float) -> tuple[str, float]:
     """(SVG as a data URI, depth below the baseline in pt) of one formula."""
     import matplotlib

@@ -5,11 +5,10 @@ geometry (:mod:`~diffdrive_gym.engine.reference`), the observation, reward and t
 terms (:mod:`~diffdrive_gym.engine.terms`; the kernels in
 :mod:`~diffdrive_gym.tasks.tracking.terms`) and how episodes start. :class:`TrackingTask`
 holds what every tracking task shares (speeds, motor mismatch, start spread, limits,
-reward weights); :class:`~diffdrive_gym.tasks.line.task.LineTask` adds the straight line. A new task is a subclass that
-names its reference and, if it needs them, more terms (``tasks/path/task.py``); a new term
-can also be added to any task without subclassing, through ``extra_observations``,
-``extra_rewards`` and ``extra_terminations``.
-"""
+reward weights); :class:`~diffdrive_gym.tasks.line.task.LineTask` adds the straight line.
+A new task is a subclass that names its reference and, if it needs them, more terms
+(``tasks/path/task.py``); a new term can also be added to any task without subclassing,
+through ``extra_observations``, ``extra_rewards`` and ``extra_terminations``."""
 
 from __future__ import annotations
 
