@@ -4,7 +4,8 @@ Everything but the reference is the line task's
 (:class:`~diffdrive_gym.tasks.tracking.task.TrackingTask`): the same motor mismatch, start
 spread, reward and terminations, measured against the path
 (:mod:`diffdrive_gym.tasks.path.geometry`), plus a preview of the path's curvature so a
-memoryless policy can steer into a turn before it reaches it."""
+memoryless policy can steer into a turn before it reaches it.
+"""
 
 from __future__ import annotations
 

@@ -8,7 +8,8 @@ holds what every tracking task shares (speeds, motor mismatch, start spread, lim
 reward weights); :class:`~diffdrive_gym.tasks.line.task.LineTask` adds the straight line.
 A new task is a subclass that names its reference and, if it needs them, more terms
 (``tasks/path/task.py``); a new term can also be added to any task without subclassing,
-through ``extra_observations``, ``extra_rewards`` and ``extra_terminations``."""
+through ``extra_observations``, ``extra_rewards`` and ``extra_terminations``.
+"""
 
 from __future__ import annotations
 
