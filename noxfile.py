@@ -2,6 +2,7 @@
 
     nox -s rllib          # create .nox/rllib, install torch (CPU) + .[rllib,dev-light], test
     nox -r -s rllib       # reuse the existing venv (skips the installs)
+    nox -s docs           # build the docs site (warnings as errors, tutorials executed)
 
 ``ray[rllib]`` pins ``gymnasium==1.2.2`` exactly, while the main environment (.venv)
 runs the newest gymnasium; a separate venv keeps that pin from downgrading the main tests.
@@ -36,3 +37,13 @@ def rllib(session: nox.Session) -> None:
                                    if k in ("RAY_TMPDIR",)}}
     session.run("python", "-m", "pytest", "-q", "--durations=5", "tests_rllib", *session.posargs,
                 env=env)
+
+
+@nox.session(venv_backend="venv")
+def docs(session: nox.Session) -> None:
+    """Build the docs site as CI does: warnings are errors, the tutorials execute."""
+    session.install("--quiet", "--upgrade", "pip", "setuptools>=77", "wheel")
+    session.install("--quiet", TORCH)
+    session.install("--quiet", "-e", ".[train,render,export,docs]")
+    session.run("python", "-m", "sphinx", "-W", "-b", "html", "docs", "docs/_build/html",
+                *session.posargs, env=SMALL_MACHINE_ENV)

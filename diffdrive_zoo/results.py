@@ -9,7 +9,7 @@ Each result is one program run in this process with its own arguments (``RESULTS
 ``path`` (the path evaluation set) and ``post`` (``reproduce-post``, the post's figures).
 Its files (tables as Markdown and JSON, plots) go to ``OUT/<name>/`` with ``stamp.json``
 and ``stamp.md``: the exact command, the revision (``git rev-parse HEAD``, and whether the
-work tree had changes), the date, the wall time, the package versions and the machine
+package's code had local changes), the date, the wall time, the package versions and the machine
 (``platform``, the CPU model, the number of cores, the load average). A result is written
 into a temporary directory beside its target and moved in only when complete, so a
 failed or interrupted run leaves the previous result as it was. The docs build includes
@@ -50,14 +50,18 @@ PPO_RESULTS = ("line", "robustness")
 PACKAGES = ("diffdrive-gym", "gymnasium", "numpy", "numba", "stable-baselines3", "torch")
 
 
+CODE = ("diffdrive_gym", "agents", "diffdrive_zoo")
+"""The directories whose code decides the numbers (docs and tests do not)."""
+
+
 def revision(root: Path | None = None) -> dict[str, Any]:
     """The git revision of ``root`` (default: this package's repository): the commit and
-    whether tracked files differ from it; ``{"commit": None}`` outside a git work tree."""
+    whether the code (``CODE``) differs from it; ``{"commit": None}`` outside git."""
     root = root or Path(__file__).resolve().parents[1]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, check=True,
                                 capture_output=True, text=True).stdout.strip()
-        changes = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        changes = subprocess.run(["git", "status", "--porcelain", "--", *CODE],
                                  cwd=root, check=True, capture_output=True,
                                  text=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
@@ -132,15 +136,16 @@ def produce(name: str, out: Path, ppo_model: str | None = None,
     out.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}-"))
     try:
-        started = time.time()
+        started, code_revision = time.time(), revision()  # what ran, taken before it ran
+        date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         host = machine()
         code, printed = runner(program, [*argv, "--out", str(staging)])
         if code != 0:
             raise RuntimeError(f"diffdrive-zoo {program} exited {code}")
         stamp = {
             "command": " ".join(["diffdrive-zoo", program, *argv, "--out", "DIR"]),
-            "revision": revision(),
-            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "revision": code_revision,
+            "date": date,
             "wall_time_s": round(time.time() - started, 1),
             "machine": host,
             "versions": versions(),

@@ -42,6 +42,7 @@ extensions = [
     "programs",  # diffdrive-zoo command lines from the programs
     "layout",  # the code layout, listed from the code
     "livedemo",
+    "offline_check",  # fails the build on any remote script, stylesheet or image
 ]
 
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
