@@ -20,7 +20,6 @@ import re
 import shlex
 import subprocess
 import sys
-import tomllib
 from functools import cache
 from pathlib import Path
 
@@ -111,8 +110,10 @@ def nox_sessions() -> set[str]:
 
 @cache
 def extras() -> set[str]:
-    with open(ROOT / "pyproject.toml", "rb") as handle:
-        return set(tomllib.load(handle)["project"]["optional-dependencies"])
+    """The extras of pyproject.toml (its optional-dependencies table's keys)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    table = text.split("[project.optional-dependencies]", 1)[1].split("\n[", 1)[0]
+    return set(re.findall(r"^([A-Za-z][\w-]*) = \[", table, re.M))
 
 
 def check_options(words: list[str], usage: str, where: str) -> None:

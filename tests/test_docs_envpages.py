@@ -111,7 +111,8 @@ def test_page_tables_equal_the_registered_env(pages, env_id):
     assert [unquote(r[0]) for r in rows] == list(inner.reward_names)
     assert [(r[1], float(r[2])) for r in rows] == [(t.kind, t.weight)
                                                     for t in task.reward_terms()]
-    formula = re.search(r"^```text\n(reward = .*)$", reward, re.M).group(1)
+    formula = " ".join(re.search(r"^```text\n(reward = .*?)^```", reward,
+                                 re.M | re.S).group(1).split())
     for term in task.reward_terms():
         assert term.name in formula
         for key, value in term.params.items():

@@ -149,7 +149,7 @@ def page(spec: envspec.EnvSpec) -> str:
     lines += ["## Reward", "",
               replace_tables(_myst(sections.pop("Reward", "")), spec.reward_table), "",
               f"For `{spec.env_id}`, written out from its terms (each with its own settings):",
-              "", "```text", spec.reward_formula, "```", ""]
+              "", "```text", spec.reward_formula.replace(" * ", "\n       * "), "```", ""]
 
     lines += ["## Starting state", ""]
     if "Starting state" in sections:

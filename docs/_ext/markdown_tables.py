@@ -1,9 +1,11 @@
-"""Sphinx extension: Markdown tables in docstrings become reST list-tables.
+"""Sphinx extension: the docstrings' plain-text notation survives reStructuredText.
 
-The code's docstrings hold small Markdown tables (``| gain | default | unit |``), which
-read well in ``help()`` and in the source; autodoc parses docstrings as reStructuredText,
-where they would be line blocks. Each block of lines starting with ``|`` whose second line
-is a ``|---|`` separator is rewritten as a ``list-table`` with one header row.
+The code's docstrings are written for ``help()`` and the source: small Markdown tables
+(``| gain | default | unit |``) and absolute values as ``|x|``. autodoc parses docstrings
+as reStructuredText, where the first would be line blocks and the second substitution
+references. So each block of lines starting with ``|`` whose second line is a ``|---|``
+separator becomes a ``list-table`` with one header row, and every other ``|`` outside
+inline literals is escaped.
 """
 
 from __future__ import annotations
@@ -44,11 +46,23 @@ def convert(lines: list[str]) -> list[str]:
     return out
 
 
-def _process(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
+def escape_bars(line: str) -> str:
+    """``line`` with each bar outside inline literals escaped (no substitutions)."""
+    parts = line.split("``")
+    return "``".join(part if k % 2 else re.sub(r"(?<!\\)\|", r"\\|", part)
+                     for k, part in enumerate(parts))
+
+
+def _tables(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
     if any(line.lstrip().startswith("|") for line in lines):
         lines[:] = convert(lines)
 
 
+def _bars(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
+    lines[:] = [escape_bars(line) for line in lines]
+
+
 def setup(app: Any) -> dict[str, Any]:
-    app.connect("autodoc-process-docstring", _process, priority=200)
+    app.connect("autodoc-process-docstring", _tables, priority=200)  # before napoleon
+    app.connect("autodoc-process-docstring", _bars, priority=950)  # after every other
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
