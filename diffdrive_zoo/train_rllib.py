@@ -9,7 +9,9 @@
 Needs Ray: run it in the rllib venv (``nox -s rllib`` creates ``.nox/rllib``;
 ``pip install -e ".[rllib]"`` elsewhere). ``--env-config`` (JSON) maps one to one onto
 the env constructor's keywords; unknown keys fail before Ray starts. Without
-``--address`` a local Ray with ``--num-cpus`` CPUs starts (default: runners + 1).
+``--address`` a local Ray with ``--num-cpus`` CPUs starts (default: runners + 1); with it,
+a missing cluster token (``~/.ray/auth_token`` or ``RAY_AUTH_TOKEN_PATH``, Ray's token
+authentication) is an error (exit 2) before Ray starts.
 
 Writes to --out: ``checkpoint/`` (an RLlib Algorithm checkpoint; the last one, replaced
 atomically every ``--checkpoint-every`` iterations), ``summary.json`` (env steps, wall
@@ -66,7 +68,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--env-config", type=parse_json_object, default={},
                         help="JSON object of env constructor keywords")
     parser.add_argument("--address", default=None,
-                        help="join this Ray cluster (host:port or 'auto'); else start one")
+                        help="join this Ray cluster (host:port or 'auto'; its token in "
+                             "~/.ray/auth_token or RAY_AUTH_TOKEN_PATH); else start one")
     parser.add_argument("--node-ip-address", default=None,
                         help="this driver's IP as the cluster knows it (multi-NIC hosts, "
                              "loopback test clusters); default: Ray's guess")
@@ -136,12 +139,12 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     args.out.mkdir(parents=True, exist_ok=True)
     init: dict[str, Any] = {"runtime_env": drl.runtime_env(args.route),
                             "include_dashboard": False, "log_to_driver": True}
-    if args.address:
+    if args.address:  # a running cluster: Ray refuses num_cpus for it
         init["address"] = args.address
-    if args.node_ip_address:
-        init["_node_ip_address"] = args.node_ip_address
     else:
         init["num_cpus"] = args.num_cpus or args.num_env_runners + 1
+    if args.node_ip_address:
+        init["_node_ip_address"] = args.node_ip_address
     owns_ray = not ray.is_initialized()  # else: a caller's Ray (a notebook, the tests)
     if owns_ray:
         ray.init(**init)
@@ -224,8 +227,10 @@ def _lifetime_steps(algo: Any) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:  # env id and env_config, checked before Ray starts
+    try:  # env id and env_config, and the cluster's token, checked before Ray starts
         drl.check_env_config(args.env, args.env_config)
+        if args.address:
+            drl.check_cluster_token()
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -168,8 +168,10 @@ def write_results(out: Path, key: str, rows: list[dict[str, Any]]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
+    try:  # the env axis, and the cluster's token, checked before Ray starts
         sweep_axes(args)
+        if args.address:
+            drl.check_cluster_token()
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

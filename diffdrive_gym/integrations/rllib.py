@@ -20,6 +20,10 @@ fails there with ``NameNotFound`` unless one of these is used:
 registered *vector* entry point, less ``num_envs`` and ``render_mode``), e.g.
 ``{"motor_constant_range": (0.9, 1.1), "v_ref": 2.0}``; :func:`validate_env_config`
 rejects unknown keys before any worker starts.
+
+Joining a running cluster needs the cluster's token (Ray's token authentication, on for
+every cluster by default from Ray 2.61): :func:`check_cluster_token` names what is missing
+(``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH``, ``~/.ray/auth_token``) before ``ray.init``.
 """
 
 from __future__ import annotations
@@ -43,6 +47,10 @@ THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                "NUMBA_NUM_THREADS")
 DEFAULT_HYPERPARAMS = Path(__file__).resolve().with_name("rllib_ppo.yml")
 """The committed RLlib PPO settings, shipped with the package."""
+AUTH_MODE_ENV_VAR = "RAY_AUTH_MODE"  # Ray's token authentication: "token" / "disabled"
+TOKEN_ENV_VAR = "RAY_AUTH_TOKEN"  # the token itself
+TOKEN_PATH_ENV_VAR = "RAY_AUTH_TOKEN_PATH"  # a file holding it
+DEFAULT_TOKEN_FILE = "~/.ray/auth_token"  # where Ray looks without either variable
 MODULE_PATH = ("learner_group", "learner", "rl_module", "default_policy")
 """Where an Algorithm checkpoint keeps the policy's RLModule (ray 2.5x/2.6x layout)."""
 
@@ -174,6 +182,69 @@ def runtime_env(route: str = "module") -> dict[str, Any]:
     if route == "setup_hook":
         env["worker_process_setup_hook"] = "diffdrive_gym.integrations.rllib.worker_setup"
     return env
+
+
+def token_auth_enabled() -> bool:
+    """Whether this process's Ray authenticates with a token, as Ray itself reads
+    ``RAY_AUTH_MODE`` (``token`` / ``disabled``): unset means ``token`` from Ray 2.61 on
+    (every cluster), ``disabled`` for a driver joining a cluster in 2.52-2.60; Ray before
+    2.52 has no token authentication. A bad ``RAY_AUTH_MODE`` is Ray's ValueError."""
+    try:
+        from ray._raylet import AuthenticationMode, get_authentication_mode
+    except ImportError:  # Ray < 2.52
+        return False
+    return get_authentication_mode() == AuthenticationMode.TOKEN
+
+
+def _holds_token(path: Path) -> bool:
+    try:
+        return bool(path.read_text().strip())
+    except OSError:
+        return False
+
+
+def cluster_token_source() -> str | None:
+    """Where Ray will take the cluster's token from, in Ray's order: ``RAY_AUTH_TOKEN``,
+    the file ``RAY_AUTH_TOKEN_PATH`` names, ``~/.ray/auth_token``; None when none holds
+    one. ValueError when ``RAY_AUTH_TOKEN_PATH`` names a missing or empty file (Ray refuses
+    that too, rather than falling back to ``~/.ray/auth_token``)."""
+    if os.environ.get(TOKEN_ENV_VAR, "").strip():
+        return TOKEN_ENV_VAR
+    named = os.environ.get(TOKEN_PATH_ENV_VAR)
+    if named:
+        if not _holds_token(Path(named)):
+            raise ValueError(f"{TOKEN_PATH_ENV_VAR}={named}: no such file, or it is empty; "
+                             "it must hold the cluster's token (`ray get-auth-token` on the "
+                             "head node prints it)")
+        return f"{TOKEN_PATH_ENV_VAR}={named}"
+    default = Path(DEFAULT_TOKEN_FILE).expanduser()
+    return str(default) if _holds_token(default) else None
+
+
+def check_cluster_token() -> str | None:
+    """Before joining a running cluster (``ray.init(address=...)``): where the token comes
+    from (:func:`cluster_token_source`), or None when token authentication is off.
+
+    Raises ValueError naming ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` and
+    ``~/.ray/auth_token`` when it is on and none of them holds a token, instead of Ray's
+    ``AuthenticationError`` from inside ``ray.init``.
+    """
+    if not token_auth_enabled():
+        return None
+    source = cluster_token_source()
+    if source is None:
+        mode = os.environ.get(AUTH_MODE_ENV_VAR)
+        why = f"{AUTH_MODE_ENV_VAR}={mode}" if mode else \
+            f"{AUTH_MODE_ENV_VAR} unset: token, the default since Ray 2.61"
+        raise ValueError(
+            f"Ray's token authentication is on ({why}) but this "
+            f"machine has no token for the cluster: {TOKEN_ENV_VAR} and "
+            f"{TOKEN_PATH_ENV_VAR} are unset and {Path(DEFAULT_TOKEN_FILE).expanduser()} "
+            "is missing or empty. Copy the head node's token (`ray get-auth-token` there prints "
+            f"it) to {DEFAULT_TOKEN_FILE} here, or export {TOKEN_PATH_ENV_VAR}=FILE holding "
+            f"it; a cluster started with {AUTH_MODE_ENV_VAR}=disabled needs "
+            f"{AUTH_MODE_ENV_VAR}=disabled here too")
+    return source
 
 
 def load_hyperparams(path: str | os.PathLike | None = None,
