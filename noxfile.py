@@ -6,11 +6,13 @@
 ``ray[rllib]`` pins ``gymnasium==1.2.2`` exactly, while the main environment (.venv)
 runs the newest gymnasium; a separate venv keeps that pin from downgrading the main tests.
 ``tests_rllib`` is outside ``tests`` so the main suite never collects it.
+
+pytest runs with the caller's whole environment (``session.run`` passes it through) plus
+``SMALL_MACHINE_ENV``: a fresh ``HOME`` / ``XDG_CACHE_HOME`` / ``DIFFDRIVE_GYM_CACHE_DIR`` /
+``RAY_TMPDIR`` set by ``.ci/run`` reach the tests, and so do Ray's ``RAY_AUTH_*`` settings.
 """
 
 from __future__ import annotations
-
-import os
 
 import nox
 
@@ -29,10 +31,8 @@ def rllib(session: nox.Session) -> None:
     session.install("--quiet", "--upgrade", "pip", "setuptools>=77", "wheel")
     session.install("--quiet", TORCH)
     session.install("--quiet", "-e", ".[rllib,dev-light]")
-    session.run("python", "-c", "import ray, gymnasium, torch; "
+    session.run("python", "-c", "import os, ray, gymnasium, torch; "
                 "print('ray', ray.__version__, '| gymnasium', gymnasium.__version__, "
-                "'| torch', torch.__version__)")
-    env = {**SMALL_MACHINE_ENV, **{k: v for k, v in os.environ.items()
-                                   if k in ("RAY_TMPDIR",)}}
+                "'| torch', torch.__version__, '| HOME', os.environ['HOME'])")
     session.run("python", "-m", "pytest", "-q", "--durations=5", "tests_rllib", *session.posargs,
-                env=env)
+                env=SMALL_MACHINE_ENV, include_outer_env=True)
