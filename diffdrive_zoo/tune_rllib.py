@@ -36,7 +36,7 @@ import diffdrive_gym  # noqa: E402
 from diffdrive_gym.integrations import rllib as drl  # noqa: E402
 
 DEFAULT_ENV_AXES: tuple[tuple[str, list[Any]], ...] = (
-    ("track_weight", [0.5, 0.7, 0.9]),  # a reward weight (a task setting)
+    ("track_weight", [0.5, 0.6, 0.7]),  # a reward weight (a task setting; + heading_weight <= 1)
     ("motor_constant_range", [[0.95, 1.05], [0.9, 1.1]]),
 )
 METRIC = "env_runners/episode_return_mean"

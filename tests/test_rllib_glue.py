@@ -52,3 +52,14 @@ def test_evaluate_needs_a_checkpoint_for_the_rllib_agent(tmp_path: Path) -> None
     done = subprocess.run([sys.executable, "scripts/evaluate.py", "--agents", "rllib",
                            "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True)
     assert done.returncode != 0 and "--rllib-checkpoint" in done.stderr
+
+
+@pytest.mark.parametrize("env_id", ["DiffDriveLine-v1", "DiffDrivePath-v1"])
+def test_the_default_tune_sweep_makes_valid_envs(env_id: str) -> None:
+    """``tune_rllib.py`` with no axis given sweeps ``default_env_axis``: every value must
+    make an env (a weight that pushed the reward's weights past 1 failed every trial)."""
+    from diffdrive_zoo.tune_rllib import default_env_axis
+
+    key, values = default_env_axis(env_id)
+    for value in values:
+        assert drl.check_env_config(env_id, {key: value}) == {key: value}
