@@ -1,4 +1,4 @@
-"""The SB3 callbacks of a training run (:mod:`diffdrive_zoo.train_ppo`): evaluation and
+"""The SB3 callbacks of a training run (``diffdrive-zoo train-ppo``): evaluation and
 checkpoints, every file written atomically and keyed by the step count, so a resumed run
 evaluates and checkpoints where the uninterrupted one would have.
 

@@ -11,7 +11,8 @@ of a set are written to temporary names first and renamed together, the JSON las
 checkpoint whose JSON exists is complete.
 
 A checkpoint (``checkpoints/ppo_<steps>_steps.*``, taken between two PPO updates) adds
-``<stem>_state.pkl``, what resuming needs that SB3 does not save (:func:`training_state`):
+``<stem>_state.pkl``, what resuming needs that SB3 does not save
+(:func:`~diffdrive_zoo.checkpoints.training_state`):
 the torch, numpy and Python random generators, the training env's whole state (every
 robot's state, its generators and per-episode settings, the wrappers' memories, the
 VecNormalize statistics) and the evaluation history. SB3's model file holds the rest:
@@ -186,6 +187,7 @@ def random_state() -> dict[str, Any]:
 
 
 def restore_random_state(state: Mapping[str, Any]) -> None:
+    """Set the generators to what :func:`random_state` returned."""
     torch.set_rng_state(state["torch"])
     np.random.set_state(state["numpy"])  # noqa: NPY002
     random.setstate(state["python"])
@@ -225,10 +227,13 @@ def save_checkpoint(model: BaseAlgorithm, checkpoint: Checkpoint, metadata: Mapp
 
 
 def read_state(checkpoint: Checkpoint) -> dict[str, Any]:
+    """A checkpoint's resume state (:func:`training_state`); it is a pickle, so only read
+    checkpoints you wrote (as for SB3's own model files)."""
     with open(checkpoint.state, "rb") as handle:
         return pickle.load(handle)
 
 
-__all__ = ["CHECKPOINT_DIR", "Checkpoint", "checkpoints", "newest_checkpoint",
-           "read_state", "restore_training_state", "rotate", "save_checkpoint", "save_policy",
-           "stats_beside"]
+__all__ = ["CHECKPOINT_DIR", "Checkpoint", "checkpoints", "env_state", "newest_checkpoint",
+           "random_state", "read_state", "restore_env_state", "restore_random_state",
+           "restore_training_state", "rotate", "save_checkpoint", "save_policy",
+           "stats_beside", "training_state"]
