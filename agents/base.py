@@ -19,13 +19,16 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm
+from diffdrive_gym.engine.task import Task
+from diffdrive_gym.engine.terms import ObservationTerm, check_observation
 from diffdrive_gym.simulation.layout import check_hub_force
 from diffdrive_gym.simulation.params import RobotParams
 from diffdrive_gym.tasks.line.task import LineTask
-from diffdrive_gym.tasks.path.task import CURVATURE_OBSERVATIONS
-from diffdrive_gym.tasks.tracking.task import TrackingTask
+from diffdrive_gym.tasks.tracking.decoding import TrackingMeasurement
 from diffdrive_gym.validation import positive_number
+
+__all__ = ["Agent", "EnvSettings", "Integrator", "Measurement", "check_observation",
+           "curvature_ahead", "curvature_preview", "decode", "unwrap_env"]
 
 
 def unwrap_env(env: Any) -> Any:
@@ -59,13 +62,13 @@ class EnvSettings:
         hub_force: "wheel" or "post".
     """
 
-    task: TrackingTask = dataclasses.field(default_factory=LineTask)
+    task: Task = dataclasses.field(default_factory=LineTask)
     params: RobotParams = dataclasses.field(default_factory=RobotParams)
     hub_force: str = "wheel"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.task, TrackingTask):
-            raise ValueError(f"task must be a TrackingTask, got {self.task!r}")
+        if not isinstance(self.task, Task):
+            raise ValueError(f"task must be a Task, got {self.task!r}")
         object.__setattr__(self, "params", RobotParams.coerce(self.params))
         object.__setattr__(self, "hub_force", check_hub_force(self.hub_force))
 
@@ -77,8 +80,12 @@ class EnvSettings:
 
     @property
     def v_ref(self) -> float:
-        """m/s, the task's target forward speed."""
-        return self.task.v_ref
+        """m/s, the task's target forward speed (tracking tasks)."""
+        v_ref = getattr(self.task, "v_ref", None)
+        if v_ref is None:
+            raise ValueError(f"{type(self.task).__name__} has no target speed v_ref: this "
+                             "agent follows a reference (a tracking task: line or path)")
+        return v_ref
 
     @property
     def v_max(self) -> float:
@@ -96,6 +103,11 @@ class EnvSettings:
         return self.task.observation_terms()
 
     @functools.cached_property
+    def decoder(self) -> Any:
+        """The task's decoding (built once: ``act`` decodes with it each step)."""
+        return self.task.decoder(self.params)
+
+    @functools.cached_property
     def observation_index(self) -> dict[str, int]:
         """Observation name -> its index."""
         return {term.name: k for k, term in enumerate(self.observation_terms)}
@@ -110,50 +122,17 @@ class EnvSettings:
         return self.v_ref / self.params.r
 
 
-@dataclasses.dataclass(frozen=True)
-class Measurement:
-    """An observation decoded into SI units.
-
-    Attributes:
-        cross_track_error: m, left of the reference > 0.
-        heading_error: rad, in (-pi, pi].
-        speed: m/s, forward speed of the wheel-base centre.
-        yaw_rate: rad/s.
-        wheel_rates: (2,) rad/s, phi1', phi2'.
-        currents: (2,) A, i1, i2.
-        previous_action: (2,) the last applied action, in [-1, 1].
-        cross_track_integral: m s, the env's integral of the cross-track error.
-        values: every observation component decoded, by name (the task's terms).
-    """
-
-    cross_track_error: float
-    heading_error: float
-    speed: float
-    yaw_rate: float
-    wheel_rates: np.ndarray
-    currents: np.ndarray
-    previous_action: np.ndarray
-    cross_track_integral: float
-    values: dict[str, float]
+Measurement = TrackingMeasurement
+"""A tracking task's observation decoded into SI units (its task's ``decoder``)."""
 
 
-CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = tuple(
-    (name, ahead) for name, _, ahead in CURVATURE_OBSERVATIONS)
-"""The path task's curvature observations and how far (m of path ahead of the robot's
-foot point) each is read (``diffdrive_gym.tasks.path.task.CURVATURE_OBSERVATIONS``)."""
-
-
-def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:
+def curvature_preview(m: TrackingMeasurement) -> tuple[np.ndarray, np.ndarray] | None:
     """(distances m, curvatures 1/m) of the path ahead, from the decoded observation, or
     None if the task observes no curvature (the line task)."""
-    if "curvature" not in m.values:
-        return None
-    present = [(d, m.values[name]) for name, d in CURVATURE_PREVIEW if name in m.values]
-    distances, curvatures = zip(*present, strict=True)
-    return np.array(distances), np.array(curvatures)
+    return m.curvature_preview
 
 
-def curvature_ahead(m: Measurement, distance: float) -> float | None:
+def curvature_ahead(m: TrackingMeasurement, distance: float) -> float | None:
     """1/m, the path's curvature ``distance`` m ahead of the foot point, interpolated
     linearly in the preview (held beyond its last point); None on the line task."""
     preview = curvature_preview(m)
@@ -162,42 +141,10 @@ def curvature_ahead(m: Measurement, distance: float) -> float | None:
     return float(np.interp(distance, *preview))
 
 
-def check_observation(obs: Any, n_observations: int) -> np.ndarray:
-    """``obs`` as float64 (n_observations,), or ValueError for another shape or non-finite."""
-    try:
-        array = np.asarray(obs, dtype=np.float64)
-    except (TypeError, ValueError):
-        array = np.full(n_observations + 1, np.nan)
-    if array.shape != (n_observations,) or not np.all(np.isfinite(array)):
-        raise ValueError(
-            f"obs must be the single env's observation, {n_observations} finite numbers, "
-            f"got {obs!r}"
-        )
-    return array
-
-
-def decode(obs: Any, settings: EnvSettings) -> Measurement:
-    """Undo the env's observation scaling, term by term (each term's ``decode``)."""
-    terms = settings.observation_terms
-    o = check_observation(obs, len(terms))
-    values = {}
-    for k, term in enumerate(terms):
-        if term.decode is not None:
-            values[term.name] = term.decode(o[k], term.params, settings.v_ref,
-                                            settings.params.r)
-    index = settings.observation_index
-    return Measurement(
-        cross_track_error=values["cross_track_error"],
-        heading_error=math.atan2(o[index["sin_heading_error"]],
-                                 o[index["cos_heading_error"]]),
-        speed=values["speed_error"],
-        yaw_rate=values["yaw_rate"],
-        wheel_rates=np.array([values["wheel_rate_1"], values["wheel_rate_2"]]),
-        currents=np.array([values["current_1"], values["current_2"]]),
-        previous_action=np.array([values["previous_action_1"], values["previous_action_2"]]),
-        cross_track_integral=values["cross_track_integral"],
-        values=values,
-    )
+def decode(obs: Any, settings: EnvSettings) -> Any:
+    """The observation in SI units, as the env's task decodes it (``task.decoder``: a
+    :class:`TrackingMeasurement` for the line and path tasks)."""
+    return settings.decoder(obs)
 
 
 class Integrator:
@@ -242,6 +189,9 @@ class Agent(abc.ABC):
     """
 
     name: str = "agent"
+    reads: type | None = TrackingMeasurement
+    """What the agent reads from its task's decoding (``task.MEASUREMENT``): a task whose
+    decoding gives something else makes ``__init__`` raise ValueError. None: any task."""
 
     def __init__(
         self,
@@ -264,6 +214,13 @@ class Agent(abc.ABC):
         else:
             self.settings = EnvSettings(LineTask().replace(**overrides),
                                         RobotParams.coerce(params), hub_force or "wheel")
+        measurement = type(self.settings.task).MEASUREMENT
+        if self.reads is not None and not (measurement and issubclass(measurement, self.reads)):
+            raise ValueError(
+                f"agent {self.name!r} reads a {self.reads.__name__} and cannot run "
+                f"{type(self.settings.task).__name__}, whose observation decodes to "
+                f"{measurement.__name__ if measurement else 'nothing'}; use an agent made for "
+                "that task")
 
     @property
     def n_observations(self) -> int:

@@ -1,26 +1,32 @@
-"""Register the envs with Gymnasium (done on ``import diffdrive_gym``)."""
+"""Register the envs with Gymnasium (done on ``import diffdrive_gym``).
+
+The ids come from the tasks: each task package ``diffdrive_gym.tasks.<name>`` lists its
+own in ``ids.py`` (``ENV_IDS``: id, env classes, kwargs, episode length), so adding a
+task's ids is one entry in :data:`TASKS`.
+"""
+
+from __future__ import annotations
+
+import importlib
 
 import gymnasium as gym
 
-from diffdrive_gym.tasks.tracking.task import ACTION_RATE_WEIGHT_V1, LOW_COST_ROBOT
+from diffdrive_gym.engine.task import EnvId
 
 ENV_ID = "DiffDriveLine-v0"
-MAX_EPISODE_STEPS = 400  # 20 s at the default control_dt = 0.05 s
 
-ENVS: dict[str, dict] = {
-    "DiffDriveLine-v0": {"cls": "line.env:DiffDriveLine", "kwargs": {}},
-    "DiffDriveLine-v1": {"cls": "line.env:DiffDriveLine",
-                         "kwargs": {"action_rate_weight": ACTION_RATE_WEIGHT_V1}},
-    "DiffDriveLineRandomized-v1": {"cls": "line.env:DiffDriveLine", "kwargs": {
-        "action_rate_weight": ACTION_RATE_WEIGHT_V1, **LOW_COST_ROBOT}},
-    "DiffDrivePath-v0": {"cls": "path.env:DiffDrivePath", "kwargs": {}},
-    "DiffDrivePath-v1": {"cls": "path.env:DiffDrivePath",
-                         "kwargs": {"action_rate_weight": ACTION_RATE_WEIGHT_V1}},
-    "DiffDrivePathRandomized-v1": {"cls": "path.env:DiffDrivePath", "kwargs": {
-        "action_rate_weight": ACTION_RATE_WEIGHT_V1, **LOW_COST_ROBOT}},
-}
-"""id -> its env classes (``diffdrive_gym.tasks.<cls>Env`` and ``<cls>VectorEnv``) and
-the constructor kwargs that make the version."""
+TASKS: tuple[str, ...] = ("line", "path")
+"""The task packages whose ``ids.ENV_IDS`` are registered, in order."""
+
+
+def env_ids() -> tuple[EnvId, ...]:
+    """Every registered id's :class:`~diffdrive_gym.engine.task.EnvId`, task by task."""
+    return tuple(entry for task in TASKS for entry in
+                 importlib.import_module(f"diffdrive_gym.tasks.{task}.ids").ENV_IDS)
+
+
+ENVS: dict[str, EnvId] = {entry.id: entry for entry in env_ids()}
+"""id -> its :class:`~diffdrive_gym.engine.task.EnvId`."""
 
 
 def register() -> None:
@@ -30,8 +36,8 @@ def register() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point=f"diffdrive_gym.tasks.{entry['cls']}Env",
-            vector_entry_point=f"diffdrive_gym.tasks.{entry['cls']}VectorEnv",
-            max_episode_steps=MAX_EPISODE_STEPS,
-            kwargs=dict(entry["kwargs"]),
+            entry_point=entry.entry_point,
+            vector_entry_point=entry.vector_entry_point,
+            max_episode_steps=entry.max_episode_steps,
+            kwargs=dict(entry.kwargs),
         )

@@ -132,10 +132,11 @@ def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 
 
 def reference_points(env: gym.Env) -> np.ndarray | None:
     """(m, 2) m, the samples of the current episode's path, or None (the line task)."""
+    from diffdrive_gym.engine.shapes import Polyline
+
     inner = env.unwrapped
-    drawing = inner.task.drawing(inner.batch.geometry[0])
-    points = drawing.get("path_points")
-    return None if points is None else np.array(points)
+    lines = [s for s in inner.task.shapes(inner.batch.geometry[0]) if isinstance(s, Polyline)]
+    return np.array(lines[0].points) if lines else None
 
 
 def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int

@@ -17,6 +17,7 @@ import numpy as np
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 from diffdrive_gym import RobotParams, simulate  # noqa: E402
+from diffdrive_gym.engine.shapes import DirectedLine, Reading  # noqa: E402
 from diffdrive_gym.render import Renderer, tile_frames  # noqa: E402
 
 CONTROL_DT = 0.05  # s
@@ -36,9 +37,10 @@ def render_drive(times: list[float], t_final: float = 5.0) -> list[np.ndarray]:
         frame = renderer.draw(
             pose=(state["x"], state["y"], state["theta"]),
             wheel_angles=(state["phi1"], state["phi2"]),
-            line_point=(0.0, 0.0), line_heading=0.0,
+            shapes=[DirectedLine((0.0, 0.0), 0.0)],
             half_width=params.w, wheel_radius=params.r, wheel_thickness=params.t_w,
-            cross_track_error=state["y"], speed=speed, time=float(traj.t[i]),
+            readout=[Reading("cross-track", state["y"], "+.3f", "m"),
+                     Reading("speed", speed, ".2f", "m/s")], time=float(traj.t[i]),
             title="DiffDriveLine-v0  (24 V, 20 V)",
         )
         if k in wanted:

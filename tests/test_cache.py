@@ -178,8 +178,8 @@ EDITS = [  # (file in the package, text to find, replacement): each changes what
     ("simulation/core.py", "tmp[m] = s[m] + 0.5 * h * k1[m]", "tmp[m] = s[m] + h * k1[m] / 2.0"),
     ("engine/step.py", "return min(max(value, -bound), bound)",
      "return max(min(value, bound), -bound)"),
-    ("tasks/tracking/terms.py", "return errors[ERR_CROSS_TRACK] / scale",
-     "return errors[ERR_CROSS_TRACK] * (1.0 / scale)"),
+    ("tasks/tracking/terms.py", "return quantities[QTY_CROSS_TRACK_ERROR] / scale",
+     "return quantities[QTY_CROSS_TRACK_ERROR] * (1.0 / scale)"),
 ]
 
 

@@ -258,7 +258,7 @@ def test_terminates_on_a_large_heading_error() -> None:
 def snapshot(env: DiffDriveLineEnv) -> tuple[np.ndarray, ...]:
     batch = env.batch
     return (batch.states.copy(), batch.params.copy(), batch.memory.copy(), batch.obs.copy(),
-            batch.errors.copy(), batch.status.copy(), batch.reward.copy())
+            batch.quantities.copy(), batch.status.copy(), batch.reward.copy())
 
 
 def twin_envs() -> tuple[DiffDriveLineEnv, DiffDriveLineEnv]:

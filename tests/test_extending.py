@@ -10,26 +10,26 @@ import numpy as np
 import pytest
 
 import diffdrive_gym  # noqa: F401
-from diffdrive_gym.engine.slots import ERR_SPEED
 from diffdrive_gym.engine.terms import ObservationTerm, RewardTerm, TerminationTerm
 from diffdrive_gym.simulation.codegen import kernel
 from diffdrive_gym.simulation.layout import P_R, P_W, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.tasks.tracking.quantities import QTY_SPEED
 
 
 @kernel()
-def wheel_speed_difference(s, p, settings, errors, memory, action, scale):
+def wheel_speed_difference(s, p, settings, quantities, memory, action, scale):
     """(v1 - v2) / scale, the two wheels' ground speeds apart (m/s / m/s)."""
     return p[P_R] * (s[S_PHI1_DOT] - s[S_PHI2_DOT]) / scale
 
 
 @kernel()
-def not_too_fast(s, p, settings, errors, memory, action, limit):
+def not_too_fast(s, p, settings, quantities, memory, action, limit):
     """1 when the forward speed exceeds limit (m/s), else 0: a penalty in [0, 1]."""
-    return 1.0 if errors[ERR_SPEED] > limit else 0.0
+    return 1.0 if quantities[QTY_SPEED] > limit else 0.0
 
 
 @kernel()
-def turning_hard(s, p, settings, errors, memory, action, limit):
+def turning_hard(s, p, settings, quantities, memory, action, limit):
     """abs(yaw rate) > limit (rad/s)."""
     return abs(p[P_R] / (2.0 * p[P_W]) * (s[S_PHI1_DOT] - s[S_PHI2_DOT])) > limit
 

@@ -285,8 +285,10 @@ def test_pure_pursuit_holds_the_line_task() -> None:
 
 
 def test_agents_read_the_preview_where_the_env_measures_it(path_env) -> None:
-    from agents.base import CURVATURE_PREVIEW, EnvSettings, curvature_ahead, decode
-    from diffdrive_gym.tasks.path.task import PREVIEW_DISTANCES
+    from agents.base import EnvSettings, curvature_ahead, decode
+    from diffdrive_gym.tasks.path.task import PREVIEW_DISTANCES, PathTask
+
+    CURVATURE_PREVIEW = PathTask.CURVATURE_PREVIEW  # noqa: N806 (the task's decoding table)
 
     assert tuple(d for _, d in CURVATURE_PREVIEW) == (0.0, *PREVIEW_DISTANCES)
     names = path_env.unwrapped.observation_names

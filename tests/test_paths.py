@@ -19,11 +19,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from diffdrive_gym.engine.reference import wrap_angle
-from diffdrive_gym.engine.slots import ERR_CROSS_TRACK, ERR_HEADING, N_ERRORS, N_MEMORY
+from diffdrive_gym.engine.geometry import wrap_angle
 from diffdrive_gym.tasks.line.reference import LINE_HEADING, LINE_X, LINE_Y, line_errors
 from diffdrive_gym.tasks.line.task import LineTask
 from diffdrive_gym.tasks.path import geometry as P
+from diffdrive_gym.tasks.tracking.quantities import QTY_CROSS_TRACK_ERROR, QTY_HEADING_ERROR
 
 DERANDOMIZED = settings(derandomize=True, max_examples=25, deadline=None, database=None)
 
@@ -134,11 +134,12 @@ def test_straight_path_gives_the_line_tasks_errors(line_heading):
         state = np.zeros(9)
         state[:3] = (lx + s * math.cos(h) - d * math.sin(h),
                      ly + s * math.sin(h) + d * math.cos(h), theta)
-        line = np.zeros(N_ERRORS)
-        line_errors(state, params, geometry, np.zeros(N_MEMORY), line)
+        line = np.zeros(len(LineTask.QUANTITIES))
+        line_errors(state, params, task.settings_array(), geometry,
+                    np.zeros(len(LineTask.memory_names())), line)
         j, out = errors(row, state[0], state[1], state[2], j)
-        assert out[P.PATH_CROSS_TRACK] == pytest.approx(line[ERR_CROSS_TRACK], abs=1e-12)
-        assert out[P.PATH_HEADING_ERROR] == pytest.approx(line[ERR_HEADING], abs=1e-12)
+        assert out[P.PATH_CROSS_TRACK] == pytest.approx(line[QTY_CROSS_TRACK_ERROR], abs=1e-12)
+        assert out[P.PATH_HEADING_ERROR] == pytest.approx(line[QTY_HEADING_ERROR], abs=1e-12)
 
 
 def test_figure_eight_crossing_keeps_its_branch():
@@ -381,9 +382,9 @@ def test_other_bad_arguments():
         P.circle_waypoints(radius=-1.0)
     with pytest.raises(ValueError, match="closed must be None, True or False"):
         P.path_from_waypoints([[0, 0], [1, 0]], closed="yes")
-    with pytest.raises(ValueError, match="Path.s must be i \\* ds"):
-        P.Path([0, 1, 2], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 1, 3], 1.0, 2.0)
-    with pytest.raises(ValueError, match="path must be a Path"):
+    with pytest.raises(ValueError, match="SampledPath.s must be i \\* ds"):
+        P.SampledPath([0, 1, 2], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 1, 3], 1.0, 2.0)
+    with pytest.raises(ValueError, match="path must be a SampledPath"):
         P.pack(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="window_ahead must be"):
         P.pack(P.path_from_waypoints([[0, 0], [1, 0]]), window_ahead=0.0)

@@ -16,6 +16,7 @@ import pygame  # noqa: E402
 import pytest  # noqa: E402
 from gymnasium.error import DependencyNotInstalled  # noqa: E402
 
+from diffdrive_gym.engine.shapes import DirectedLine, Reading  # noqa: E402
 from diffdrive_gym.render import Renderer, Window, tile_frames  # noqa: E402
 from diffdrive_gym.render import renderer as render  # noqa: E402
 
@@ -25,11 +26,16 @@ HEIGHT, WIDTH = 400, 600
 
 
 def draw(renderer: Renderer, **changes) -> np.ndarray | None:
-    """One frame of the robot at the origin facing +x, the line the x-axis, unless changed."""
+    """One frame of the robot at the origin facing +x, the line the x-axis, unless changed
+    (``line_point``, ``line_heading`` make the line shape, ``cross_track_error`` and
+    ``speed`` the readout)."""
     args = dict(pose=(0.0, 0.0, 0.0), wheel_angles=(0.0, 0.0), line_point=(0.0, 0.0),
                 line_heading=0.0, half_width=W, wheel_radius=R, cross_track_error=0.0,
                 speed=2.0)
     args.update(changes)
+    args["shapes"] = [DirectedLine(args.pop("line_point"), args.pop("line_heading"))]
+    args["readout"] = [Reading("cross-track", args.pop("cross_track_error"), "+.3f", "m"),
+                       Reading("speed", args.pop("speed"), ".2f", "m/s")]
     return renderer.draw(**args)
 
 
@@ -218,8 +224,8 @@ def test_bad_constructor_arguments_raise_value_error(kwargs, field):
 @pytest.mark.parametrize("changes, field", [
     ({"pose": (0.0, 0.0)}, "pose"),
     ({"wheel_angles": "ab"}, "wheel_angles"),
-    ({"line_point": (np.nan, 0.0)}, "line_point"),
-    ({"line_heading": np.inf}, "line_heading"),
+    ({"line_point": (np.nan, 0.0)}, "DirectedLine.point"),
+    ({"line_heading": np.inf}, "DirectedLine.heading"),
     ({"half_width": 0.0}, "half_width"),
     ({"wheel_radius": -0.1}, "wheel_radius"),
     ({"wheel_thickness": 0.0}, "wheel_thickness"),
@@ -242,9 +248,10 @@ def test_rgb_array_needs_no_display_and_pygame_is_imported_lazily():
     code = textwrap.dedent("""
         import sys
         import diffdrive_gym.render as render
+        from diffdrive_gym.engine.shapes import DirectedLine
         assert "pygame" not in sys.modules
         frame = render.Renderer("rgb_array", 20).draw(
-            (0, 0, 0), (0, 0), (0, 0), 0.0, 0.6, 0.15, 0.0, 2.0, time=0.0)
+            (0, 0, 0), (0, 0), [DirectedLine((0, 0), 0.0)], 0.6, 0.15, time=0.0)
         import pygame
         assert frame.shape == (400, 600, 3) and not pygame.display.get_init()
         print("ok")

@@ -3,12 +3,15 @@
 A single env is a batch of one, a vector env a batch of ``num_envs``, both made from the
 same task object. Everything that decides what an episode is lives here once, so the
 envs cannot drift apart: sampling the start, applying reset options, stepping, and the
-``info`` values.
+``info`` values. The task says what is specific to it (its start distribution, geometry,
+quantities, memory and terms: :class:`~diffdrive_gym.engine.task.Task`).
 
 The RK4 substep count is fixed when the batch is made, from the worst case of every
-parameter the task may draw or be given (``motor_constant_bounds``); it never changes
-afterwards, so the same seed and options give the same episode bit for bit whatever
-happened before.
+parameter the task may draw or be given (``motor_constant_bounds``, ``param_ranges``);
+it never changes afterwards, so the same seed and options give the same episode bit for
+bit whatever happened before. So are the terms: a reward term whose weight is 0 when
+the batch is made and which is optional (``RewardTerm.optional``) is not compiled in,
+and asking for it later raises a ValueError that says to make a new env.
 """
 
 from __future__ import annotations
@@ -19,19 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.assemble import q_values, task_kernels
-from diffdrive_gym.engine.slots import (
-    ERR_CROSS_TRACK,
-    ERR_HEADING,
-    ERR_PROGRESS,
-    ERR_SPEED,
-    MEM_DELAY,
-    MEM_REFERENCE_INDEX,
-    N_ERRORS,
-    N_MEMORY,
-    SET_NOISE_ON,
-)
-from diffdrive_gym.engine.step import WORK_LENGTH
+from diffdrive_gym.engine.assemble import task_kernels, term_settings_values
+from diffdrive_gym.engine.slots import MEM_DELAY, SET_NOISE_ON
+from diffdrive_gym.engine.step import work_length
+from diffdrive_gym.engine.task import Task
 from diffdrive_gym.simulation import core
 from diffdrive_gym.simulation.layout import (
     N_STATES,
@@ -43,7 +37,6 @@ from diffdrive_gym.simulation.layout import (
     check_hub_force,
 )
 from diffdrive_gym.simulation.params import RobotParams
-from diffdrive_gym.tasks.tracking.task import TrackingTask
 
 _POSE = slice(S_X, S_THETA + 1)
 _K_SLICE = slice(P_K1, P_K2 + 1)  # the motor constants' columns
@@ -53,38 +46,43 @@ assert P_K2 == P_K1 + 1
 class RobotBatch:
     """``n`` robots on one task, with one compiled step for all of them.
 
-    Arrays (row j = robot j): states (n, 9), params (n, 11), geometry (n, g) the
-    reference rows, memory (n, N_MEMORY), obs (n, n_obs) float32, reward (n,),
-    reward_terms (n, n_reward_terms) the reward terms' values, status (n,) (0 running,
-    else a code named by ``termination_reasons``), errors (n, N_ERRORS), elapsed (n,)
-    control steps since the robot's episode began.
+    Arrays (row j = robot j): states (n, 9), params (n, 11), settings (n, n_settings),
+    term_settings (n, n_t), geometry (n, g) the reference or goal rows, memory
+    (n, n_memory), obs (n, n_obs) float32, reward (n,), reward_terms (n, n_reward_terms)
+    the reward terms' values, status (n,) (0 running, else a code named by
+    ``termination_reasons``), quantities (n, n_quantities) the task's true quantities,
+    elapsed (n,) control steps since the robot's episode began.
     """
 
-    def __init__(self, n: int, task: TrackingTask, params: RobotParams, hub_force: str) -> None:
-        if not isinstance(task, TrackingTask):
-            raise ValueError(f"task must be a TrackingTask (e.g. LineTask), got {task!r}")
+    def __init__(self, n: int, task: Task, params: RobotParams, hub_force: str) -> None:
+        if not isinstance(task, Task):
+            raise ValueError(f"task must be a Task (e.g. LineTask), got {task!r}")
         self.n = n
         self.params_nominal = params
         self.hub_force = check_hub_force(hub_force)
         self.kernels = task_kernels(task, self.hub_force)
+        module = self.kernels.module
         self.tasks = [task] * n
         self.settings = np.tile(task.settings_array(), (n, 1))
-        self.q = np.tile(q_values(task, self.kernels.layout), (n, 1))
+        self.term_settings = np.tile(
+            term_settings_values(task, self.kernels.term_settings_index), (n, 1))
         self.states = np.zeros((n, N_STATES))
         self.params = np.tile(params.to_array(), (n, 1))
-        self.geometry = np.zeros((n, task.reference.geometry_length))
-        self.memory = np.zeros((n, N_MEMORY + 2 * task.max_action_delay))
+        self.geometry = np.zeros((n, task.geometry.length))
+        self.memory = np.zeros((n, module.N_MEMORY + 2 * task.max_action_delay))
         self.noise = np.zeros(n, dtype=np.uint64)
         self.obs = np.zeros((n, len(self.kernels.observation_names)), dtype=np.float32)
         self.reward = np.zeros(n)
         self.reward_terms = np.zeros((n, len(self.kernels.reward_names)))
         self.status = np.zeros(n, dtype=np.int64)
-        self.errors = np.zeros((n, N_ERRORS))
+        self.quantities = np.zeros((n, module.N_QUANTITIES))
         self.elapsed = np.zeros(n, dtype=np.int64)
         self.n_substeps = self._substeps(task)
         self._all_active = np.ones(n, dtype=np.bool_)
-        self.work = np.empty(WORK_LENGTH + self.kernels.module.N_CONSTANTS)
+        self.work = np.empty(work_length(module.N_QUANTITIES, module.N_CONSTANTS))
         self._reward_keys = tuple(f"reward_{name}" for name in self.kernels.reward_names)
+        self._info_slots = tuple((q.name, k) for k, q in enumerate(task.QUANTITIES) if q.info)
+        self._success_codes = np.array(self.kernels.success_codes, dtype=np.int64)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -95,7 +93,7 @@ class RobotBatch:
         self.__dict__.update(state)
         self.kernels = task_kernels(self.task, self.hub_force)
 
-    def _substeps(self, task: TrackingTask) -> int:
+    def _substeps(self, task: Task) -> int:
         """Substeps for every robot the task may draw or be given: the corners of
         ``motor_constant_bounds`` and ``param_ranges`` bound the poles."""
         ranges = {"K1": task.motor_constant_bounds, "K2": task.motor_constant_bounds,
@@ -107,49 +105,50 @@ class RobotBatch:
         return core.stable_substeps(rows, task.control_dt, task.v_max, self.hub_force)
 
     @property
-    def task(self) -> TrackingTask:
+    def task(self) -> Task:
         """Robot 0's task (every robot's has the same terms and fixed settings)."""
         return self.tasks[0]
+
+    @property
+    def has_success(self) -> bool:
+        """Whether the task has a "success" termination (``info["is_success"]``)."""
+        return len(self._success_codes) > 0
 
     def set_task(self, rows: Any = None, **changes: Any) -> None:
         """Replace task settings that may change between episodes (validated), for the
         robots in ``rows`` (indices; default all)."""
         fixed = sorted(set(changes) - set(self.task.EPISODE_SETTINGS))
         if fixed:
+            self.task.check_names(changes)
             raise ValueError(f"{fixed} are fixed when the env is made; settings that may "
                              f"change between episodes: {list(self.task.EPISODE_SETTINGS)}")
         rows = np.arange(self.n) if rows is None else np.atleast_1d(rows).astype(np.int64)
         if np.any((rows < 0) | (rows >= self.n)):
             raise ValueError(f"env indices must be in 0..{self.n - 1}, got {rows.tolist()}")
-        updated: dict[TrackingTask, TrackingTask] = {}
+        updated: dict[Task, tuple[Task, np.ndarray]] = {}
         for old in {self.tasks[j] for j in rows}:  # rows share a few distinct tasks
             task = old.replace(**changes)
-            if task_kernels(task, self.hub_force) is not self.kernels:
-                raise ValueError(f"{sorted(changes)} would change the task's terms (e.g. "
-                                 "a weight from 0 adds a term); make a new env instead")
-            updated[old] = task
-        groups: dict[TrackingTask, list[int]] = {}  # every new task validated: now apply
+            updated[old] = (task, term_settings_values(task, self.kernels.term_settings_index))
+        groups: dict[Task, list[int]] = {}  # every new task validated: now apply
         for j in rows:
-            groups.setdefault(updated[self.tasks[j]], []).append(int(j))
+            groups.setdefault(updated[self.tasks[j]][0], []).append(int(j))
+        rows_of = {new: values for new, values in updated.values()}
         for task, same in groups.items():
             for j in same:
                 self.tasks[j] = task
             self.settings[same] = task.settings_array()
-            self.q[same] = q_values(task, self.kernels.layout)
+            self.term_settings[same] = rows_of[task]
 
     def reset_row(self, j: int, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
-        """Start a new episode for robot j: at rest, sampled (or given) K and pose.
+        """Start a new episode for robot j: at rest, sampled (or given) K and start.
 
         ``options`` must come from ``task.check_options``. The observation is computed by
         :meth:`observe` (once for all reset rows).
         """
         task = self.tasks[j]
         motor_constants = rng.uniform(*task.motor_constant_range, size=2)
-        offset = rng.uniform(-task.start_offset, task.start_offset)
-        heading = rng.uniform(-task.start_heading, task.start_heading)
-        self.geometry[j] = task.new_geometry(rng, options)
-        pose = task.start_pose(self.geometry[j], offset, heading)
         self.memory[j] = 0.0
+        pose = task.start_episode(rng, options, self.geometry[j], self.memory[j])
         # Realism draws come last, and only when asked for, so a plain task's episodes
         # use the generator exactly as before.
         delay = task.action_delay
@@ -163,19 +162,16 @@ class RobotBatch:
         self.params[j, _K_SLICE] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
         self.states[j, _POSE] = options.get("initial_pose", pose)
-        # a pose placed relative to the reference's start is matched from there; a given
-        # one by a search of the whole reference
-        self.memory[j, MEM_REFERENCE_INDEX] = -1.0 if "initial_pose" in options else 0.0
         self.reward[j] = 0.0
         self.reward_terms[j] = 0.0
         self.status[j] = 0
         self.elapsed[j] = 0
 
     def observe(self, rows: np.ndarray) -> None:
-        """Recompute errors and observations of ``rows`` (int64 indices) after resets."""
-        self.kernels.module.observe_rows(self.states, self.params, self.settings, self.q,
-                                         self.geometry, self.memory, self.noise, self.obs,
-                                         self.errors, rows)
+        """Recompute quantities and observations of ``rows`` (int64 indices) after resets."""
+        self.kernels.module.observe_rows(self.states, self.params, self.settings,
+                                         self.term_settings, self.geometry, self.memory,
+                                         self.noise, self.obs, self.quantities, rows)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the ``active`` robots (bool (n,), default all) one control period with
@@ -185,46 +181,58 @@ class RobotBatch:
         if actions.shape != (self.n, 2):
             raise ValueError(f"actions must have shape {(self.n, 2)}, got {actions.shape}")
         code = self.kernels.module.step_batch(
-            self.states, actions, self.params, self.settings, self.q, self.geometry,
-            self.n_substeps, self.memory, self.noise, self.obs, self.reward, self.reward_terms,
-            self.status, self.errors, self.elapsed,
+            self.states, actions, self.params, self.settings, self.term_settings,
+            self.geometry, self.n_substeps, self.memory, self.noise, self.obs, self.reward,
+            self.reward_terms, self.status, self.quantities, self.elapsed,
             self._all_active if active is None else active, self.work,
         )
         if code != 0:
             raise ValueError(f"action must be finite (values in [-1, 1]), got "
                              f"{actions[code - 1].tolist()} for env {code - 1}")
 
+    def score(self, quantities: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(reward, status, reward terms) of rows of quantities (m, n_quantities) under
+        robot 0's task, with the same compiled terms as the step (a task with
+        ``REWARD_FROM_QUANTITIES``)."""
+        score = getattr(self.kernels.module, "score_quantities", None)
+        if score is None:
+            raise ValueError(f"{type(self.task).__name__}'s reward is not a function of its "
+                             "quantities alone (REWARD_FROM_QUANTITIES is False)")
+        rows = np.ascontiguousarray(quantities, dtype=np.float64)
+        reward = np.zeros(len(rows))
+        status = np.zeros(len(rows), dtype=np.int64)
+        terms = np.zeros((len(rows), len(self.kernels.reward_names)))
+        score(rows, self.params[0], self.settings[0], self.term_settings[0], reward, status,
+              terms)
+        return reward, status, terms
+
     def infos(self, rows: slice | int) -> dict[str, Any]:
         """The info values of ``rows``: numpy arrays with a leading robot axis for a slice,
         numpy scalars and arrays for one robot (an int)."""
         if isinstance(rows, (int, np.integer)):
             return self._info_of(int(rows))
-        errors = self.errors[rows]
-        info = {
-            "pose": self.states[rows, _POSE].copy(),
-            "cross_track_error": errors[:, ERR_CROSS_TRACK].copy(),
-            "heading_error": errors[:, ERR_HEADING].copy(),
-            "speed": errors[:, ERR_SPEED].copy(),
-            "progress": errors[:, ERR_PROGRESS].copy(),
-            "motor_constants": self.params[rows, _K_SLICE].copy(),
-            "termination_reason": self.status[rows].copy(),
-        }
+        quantities = self.quantities[rows]
+        info = {"pose": self.states[rows, _POSE].copy()}
+        for name, k in self._info_slots:
+            info[name] = quantities[:, k].copy()
+        info["motor_constants"] = self.params[rows, _K_SLICE].copy()
+        info["termination_reason"] = self.status[rows].copy()
+        if self.has_success:
+            info["is_success"] = np.isin(self.status[rows], self._success_codes)
         terms = self.reward_terms[rows]
         for k, key in enumerate(self._reward_keys):
             info[key] = terms[:, k].copy()
         return info
 
     def _info_of(self, j: int) -> dict[str, Any]:
-        errors = self.errors[j]  # indexing a row's entries gives numpy scalars (copies)
-        info = {
-            "pose": self.states[j, _POSE].copy(),
-            "cross_track_error": errors[ERR_CROSS_TRACK],
-            "heading_error": errors[ERR_HEADING],
-            "speed": errors[ERR_SPEED],
-            "progress": errors[ERR_PROGRESS],
-            "motor_constants": self.params[j, _K_SLICE].copy(),
-            "termination_reason": self.status[j],
-        }
+        quantities = self.quantities[j]  # indexing a row's entries gives numpy scalars
+        info = {"pose": self.states[j, _POSE].copy()}
+        for name, k in self._info_slots:
+            info[name] = quantities[k]
+        info["motor_constants"] = self.params[j, _K_SLICE].copy()
+        info["termination_reason"] = self.status[j]
+        if self.has_success:
+            info["is_success"] = bool(self.status[j] in self._success_codes)
         terms = self.reward_terms[j]
         for k, key in enumerate(self._reward_keys):
             info[key] = terms[k]  # a numpy scalar (iterating the row would be 8x slower)

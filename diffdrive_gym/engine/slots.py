@@ -1,44 +1,44 @@
-"""Named slots of the per-robot arrays that the env's compiled step reads and writes.
+"""Named slots of the per-robot arrays that every task's compiled step shares.
 
-Every task shares this layout, so a term written for one task works in another:
+The engine owns only what every task has (the robot, its actuation and sensors); a task
+appends its own slots after these (its ``ROW_SETTINGS``, ``MEMORY`` and ``QUANTITIES``,
+emitted into its compiled module as ``SET_*``, ``MEM_*`` and ``QTY_*``; see
+:class:`diffdrive_gym.engine.task.Task`):
 
-- ``settings`` (N_SETTINGS,) float64, one row for the whole env: ``SET_*``.
-- ``errors`` (n, N_ERRORS) float64, what the reference geometry says about each robot
-  after each step: ``ERR_*`` (cross-track error m, left of the reference > 0; heading
-  error rad in [-pi, pi); progress m along the reference; forward speed m/s; the
-  reference's curvature 1/m at the robot and at ``N_PREVIEW`` distances ahead).
-- ``memory`` (n, N_MEMORY) float64, what the env keeps between steps: ``MEM_*`` (the
-  cross-track integral m s (of the *measured* error), the previous commanded actions,
-  the reference's search index, whether the reference has matched the robot since the
-  reset and the progress there, the action delay, the last encoder counts), followed by
-  the action-delay queue.
+- ``settings`` (n, N_SETTINGS) float64, per robot: ``SET_*`` (control period, voltage
+  scale, observation bound, whether sensor noise is on, encoder ticks per revolution and
+  the robot's sensors' noise), then the task's row settings and its quantities' noise.
+- ``memory`` (n, N_MEMORY + 2 d) float64, what is kept between steps: ``MEM_*`` (the
+  previous commanded actions, this episode's action delay k, the last encoder counts),
+  then the task's memory, then the action-delay queue (k pairs of commanded actions,
+  oldest first, from column ``N_MEMORY``; d is the longest delay the task may draw).
 - ``noise`` (n,) uint64, each robot's sensor-noise generator state (splitmix64), seeded
   from the env's RNG at reset when the task has observation noise.
+- ``quantities`` (n, N_QUANTITIES) float64: only the task's (``QTY_*``).
 
 :mod:`diffdrive_gym.simulation.codegen` emits these names into the generated module
-(``SLOT_CONSTANTS``); kernels import them from here.
+(``SLOT_CONSTANTS`` and the task's own); kernels import them from here.
 """
 
-SETTING_NAMES = ("control_dt", "v_max", "v_ref", "observation_bound", "integral_limit",
-                 "noise_on", "noise_cross_track_error", "noise_heading_error",
-                 "noise_wheel_rates", "noise_currents", "encoder_ticks")
-(SET_CONTROL_DT, SET_V_MAX, SET_V_REF, SET_OBSERVATION_BOUND, SET_INTEGRAL_LIMIT,
- SET_NOISE_ON, SET_NOISE_CROSS_TRACK, SET_NOISE_HEADING, SET_NOISE_WHEEL_RATE,
- SET_NOISE_CURRENT, SET_ENCODER_TICKS) = range(len(SETTING_NAMES))
-N_SETTINGS = len(SETTING_NAMES)
+from __future__ import annotations
 
-N_PREVIEW = 3
-(ERR_CROSS_TRACK, ERR_HEADING, ERR_PROGRESS, ERR_SPEED, ERR_CURVATURE,
- ERR_PREVIEW_0, ERR_PREVIEW_1, ERR_PREVIEW_2) = range(5 + N_PREVIEW)
-N_ERRORS = 5 + N_PREVIEW
+from collections.abc import Sequence
 
-(MEM_INTEGRAL, MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2, MEM_REFERENCE_INDEX,
- MEM_REFERENCE_STARTED, MEM_PROGRESS_ORIGIN, MEM_DELAY, MEM_ENCODER_1,
- MEM_ENCODER_2) = range(9)
-N_MEMORY = 9
-"""Fixed memory slots; the action-delay queue follows them: ``MEM_DELAY`` (this
-episode's delay k, control steps) pairs of commanded actions, oldest first, from column
-``N_MEMORY``."""
+ENGINE_SETTING_NAMES = ("control_dt", "v_max", "observation_bound", "noise_on",
+                        "encoder_ticks", "noise_wheel_rates", "noise_currents")
+(SET_CONTROL_DT, SET_V_MAX, SET_OBSERVATION_BOUND, SET_NOISE_ON, SET_ENCODER_TICKS,
+ SET_NOISE_WHEEL_RATES, SET_NOISE_CURRENTS) = range(len(ENGINE_SETTING_NAMES))
+N_ENGINE_SETTINGS = len(ENGINE_SETTING_NAMES)
+
+ENGINE_MEMORY_NAMES = ("previous_action_1", "previous_action_2", "delay", "encoder_1",
+                       "encoder_2")
+(MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2, MEM_DELAY, MEM_ENCODER_1,
+ MEM_ENCODER_2) = range(len(ENGINE_MEMORY_NAMES))
+N_ENGINE_MEMORY = len(ENGINE_MEMORY_NAMES)
+
+ROBOT_SENSORS = {"wheel_rates": "rad/s", "currents": "A"}
+"""The robot's own sensors (encoders, current sensors) and the unit of their noise: every
+task's ``observation_noise`` takes these beside its own measured quantities."""
 
 ACT_1, ACT_2 = range(2)
 """The two components of an action row (motor 1, motor 2)."""
@@ -49,5 +49,11 @@ STATUS_RUNNING = 0
 SLOT_CONSTANTS: dict[str, int] = {
     name: value for name, value in globals().items()
     if name.isupper() and isinstance(value, int) and name.split("_")[0] in
-    ("SET", "ERR", "MEM", "N", "STATUS", "ACT")
+    ("SET", "MEM", "N", "STATUS", "ACT")
 }
+"""The engine's slots, emitted into every task's compiled module."""
+
+
+def slot_constants(prefix: str, names: Sequence[str], start: int = 0) -> dict[str, int]:
+    """``{PREFIX_NAME: start + k}`` for each name: how a task's slots are named."""
+    return {f"{prefix}_{name.upper()}": start + k for k, name in enumerate(names)}

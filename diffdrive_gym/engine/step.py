@@ -1,25 +1,27 @@
 """The env's compiled step, the same for every task: actuation, physics, sensing, then the
 task's parts.
 
-Plain Python compiled by :mod:`diffdrive_gym.simulation.codegen` with the core's RK4 kernels and the
-task-specific functions that :mod:`diffdrive_gym.engine.assemble` generates from the task's
-terms (``reference_errors``, ``observe_robot``, ``reward_robot``, ``status_robot``), so
-one call advances the whole batch.
+Plain Python compiled by :mod:`diffdrive_gym.simulation.codegen` with the core's RK4
+kernels and the task-specific functions that :mod:`diffdrive_gym.engine.assemble`
+generates from the task's declarations (``task_measure``, ``task_derive``,
+``task_remember``, ``task_quantity_noise``, ``observe_robot``, ``status_robot``,
+``reward_robot``), so one call advances the whole batch.
 
-Arrays (row j = robot j; slots in :mod:`diffdrive_gym.engine.slots`): states (n, 9),
-actions (n, 2), params (n, 11), settings (n, N_SETTINGS), q (n, n_q) the terms' own
-settings and weights, geometry (n, g) the reference rows, memory (n, N_MEMORY + 2 d)
-with d the longest action delay, noise (n,) uint64 sensor-noise generator states,
-obs (n, n_obs) float32, reward (n,), reward_terms (n, n_reward_terms), status (n,)
-int64, errors (n, N_ERRORS) the true errors, elapsed (n,) int64 steps since reset,
-active (n,) bool: the rows to step (the others, e.g. rows about to be reset, are left
-alone and their actions are not read).
+Arrays (row j = robot j; slots in :mod:`diffdrive_gym.engine.slots` and the task's):
+states (n, 9), actions (n, 2), params (n, 11), settings (n, N_SETTINGS),
+term_settings (n, n_t) the terms' own settings and weights, geometry (n, g) the
+reference or goal rows, memory (n, N_MEMORY + 2 d) with d the longest action delay,
+noise (n,) uint64 sensor-noise generator states, obs (n, n_obs) float32, reward (n,),
+reward_terms (n, n_reward_terms), status (n,) int64, quantities (n, N_QUANTITIES) the
+true quantities, elapsed (n,) int64 steps since reset, active (n,) bool: the rows to step
+(the others, e.g. rows about to be reset, are left alone and their actions are not read).
 
 Per robot and step: the commanded action (clipped to [-1, 1]) joins the delay queue and
-the action due now is applied as volts; RK4 advances the state; the reference gives the
-true errors, from which reward and termination are computed; the sensors (encoder
-quantisation, Gaussian noise) give the measured state and errors, from which the env's
-cross-track integral and the observation are computed.
+the action due now is applied as volts; RK4 advances the state; the task measures its
+true quantities, from which termination and reward are computed; the sensors (encoder
+quantisation, Gaussian noise on the robot's sensors and the task's measured quantities)
+give the measured state and quantities, from which the task's memory and the
+observation are computed.
 """
 
 from __future__ import annotations
@@ -28,44 +30,38 @@ import math
 
 import numpy as np
 
+from diffdrive_gym.engine.generated import (
+    N_MEMORY,
+    N_QUANTITIES,
+    STATUS_NON_FINITE,
+    observe_robot,
+    reward_robot,
+    status_robot,
+    task_derive,
+    task_measure,
+    task_quantity_noise,
+    task_remember,
+)
 from diffdrive_gym.engine.slots import (
     ACT_1,
     ACT_2,
-    ERR_CROSS_TRACK,
-    ERR_HEADING,
-    ERR_SPEED,
     MEM_DELAY,
     MEM_ENCODER_1,
     MEM_ENCODER_2,
-    MEM_INTEGRAL,
     MEM_PREVIOUS_ACTION_1,
     MEM_PREVIOUS_ACTION_2,
-    N_ERRORS,
-    N_MEMORY,
     SET_CONTROL_DT,
     SET_ENCODER_TICKS,
-    SET_INTEGRAL_LIMIT,
-    SET_NOISE_CROSS_TRACK,
-    SET_NOISE_CURRENT,
-    SET_NOISE_HEADING,
+    SET_NOISE_CURRENTS,
     SET_NOISE_ON,
-    SET_NOISE_WHEEL_RATE,
+    SET_NOISE_WHEEL_RATES,
     SET_V_MAX,
 )
 from diffdrive_gym.simulation.codegen import kernel
 from diffdrive_gym.simulation.core import rk4_step
-from diffdrive_gym.simulation.generated import (
-    N_CONSTANTS,
-    STATUS_NON_FINITE,
-    constants,
-    observe_robot,
-    reference_errors,
-    reward_robot,
-    status_robot,
-)
+from diffdrive_gym.simulation.generated import N_CONSTANTS, constants
 from diffdrive_gym.simulation.layout import (
     N_STATES,
-    P_R,
     S_I1,
     S_I2,
     S_PHI1,
@@ -76,8 +72,10 @@ from diffdrive_gym.simulation.layout import (
     V_2,
 )
 
-WORK_LENGTH = 7 * N_STATES + N_ERRORS + 6
-"""Length of the step's scratch vector ``work`` before the model's N_CONSTANTS."""
+
+def work_length(n_quantities: int, n_constants: int) -> int:
+    """Length of the step's scratch vector ``work`` for a task (see ``step_batch``)."""
+    return 7 * N_STATES + n_quantities + 6 + n_constants
 
 
 @kernel()
@@ -87,10 +85,22 @@ def clip(value, bound):
 
 
 @kernel()
-def measure(s, p, geometry, memory, errors):
-    """The reference's errors and the forward speed r (phi1' + phi2') / 2 (m/s)."""
-    reference_errors(s, p, geometry, memory, errors)
-    errors[ERR_SPEED] = 0.5 * p[P_R] * (s[S_PHI1_DOT] + s[S_PHI2_DOT])
+def nothing_derived(s, p, quantities):
+    """A task with no quantities computed from the state alone."""
+    return
+
+
+@kernel()
+def nothing_remembered(s, p, settings, quantities, memory):
+    """A task that keeps no memory of its own."""
+    return
+
+
+@kernel()
+def measure(s, p, settings, geometry, memory, quantities):
+    """The task's true quantities: its geometry's, then those of the state alone."""
+    task_measure(s, p, settings, geometry, memory, quantities)
+    task_derive(s, p, quantities)
 
 
 @kernel()
@@ -112,16 +122,16 @@ def next_gaussian(noise, j):
 
 
 @kernel()
-def sense(s, p, settings, errors, memory, noise, j, stepped, measured_s, measured_e):
-    """What the sensors report: measured_s (9,) and measured_e (N_ERRORS,) are the true
-    state and errors with the wheel rates from quantised encoder counts (if
-    SET_ENCODER_TICKS > 0; at reset, from rest: 0) and Gaussian noise on the cross-track
-    error, heading error, wheel rates and currents (if SET_NOISE_ON); the speed is then
-    recomputed from the measured wheel rates."""
+def sense(s, p, settings, quantities, memory, noise, j, stepped, measured_s, measured_q):
+    """What the sensors report: measured_s (9,) and measured_q (N_QUANTITIES,) are the true
+    state and quantities with the wheel rates from quantised encoder counts (if
+    SET_ENCODER_TICKS > 0; at reset, from rest: 0) and Gaussian noise (if SET_NOISE_ON) on
+    the task's measured quantities, then on the wheel rates and the currents; the
+    quantities of the state alone are then recomputed from the measured state."""
     for m in range(N_STATES):
         measured_s[m] = s[m]
-    for m in range(N_ERRORS):
-        measured_e[m] = errors[m]
+    for m in range(N_QUANTITIES):
+        measured_q[m] = quantities[m]
     changed = False
     ticks = settings[SET_ENCODER_TICKS]
     if ticks > 0.0:
@@ -139,15 +149,14 @@ def sense(s, p, settings, errors, memory, noise, j, stepped, measured_s, measure
         memory[MEM_ENCODER_2] = count_2
         changed = True
     if settings[SET_NOISE_ON] > 0.0:
-        measured_e[ERR_CROSS_TRACK] += settings[SET_NOISE_CROSS_TRACK] * next_gaussian(noise, j)
-        measured_e[ERR_HEADING] += settings[SET_NOISE_HEADING] * next_gaussian(noise, j)
-        measured_s[S_PHI1_DOT] += settings[SET_NOISE_WHEEL_RATE] * next_gaussian(noise, j)
-        measured_s[S_PHI2_DOT] += settings[SET_NOISE_WHEEL_RATE] * next_gaussian(noise, j)
-        measured_s[S_I1] += settings[SET_NOISE_CURRENT] * next_gaussian(noise, j)
-        measured_s[S_I2] += settings[SET_NOISE_CURRENT] * next_gaussian(noise, j)
+        task_quantity_noise(settings, measured_q, noise, j)
+        measured_s[S_PHI1_DOT] += settings[SET_NOISE_WHEEL_RATES] * next_gaussian(noise, j)
+        measured_s[S_PHI2_DOT] += settings[SET_NOISE_WHEEL_RATES] * next_gaussian(noise, j)
+        measured_s[S_I1] += settings[SET_NOISE_CURRENTS] * next_gaussian(noise, j)
+        measured_s[S_I2] += settings[SET_NOISE_CURRENTS] * next_gaussian(noise, j)
         changed = True
     if changed:
-        measured_e[ERR_SPEED] = 0.5 * p[P_R] * (measured_s[S_PHI1_DOT] + measured_s[S_PHI2_DOT])
+        task_derive(measured_s, p, measured_q)
 
 
 @kernel()
@@ -171,25 +180,26 @@ def delayed(memory, command, applied):
 @kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
         "float64[:, ::1], float64[:, ::1], uint64[::1], float32[:, ::1], float64[:, ::1], "
         "int64[::1])")
-def observe_rows(states, params, settings, q, geometry, memory, noise, obs, errors, rows):
-    """Errors and observations of the robots in ``rows`` (after they were reset)."""
+def observe_rows(states, params, settings, term_settings, geometry, memory, noise, obs,
+                 quantities, rows):
+    """Quantities and observations of the robots in ``rows`` (after they were reset)."""
     action = np.zeros(2)
     measured_s = np.empty(N_STATES)
-    measured_e = np.empty(N_ERRORS)
+    measured_q = np.empty(N_QUANTITIES)
     for j in rows:
-        measure(states[j], params[j], geometry[j], memory[j], errors[j])
-        sense(states[j], params[j], settings[j], errors[j], memory[j], noise, j, False,
-              measured_s, measured_e)
-        observe_robot(measured_s, params[j], settings[j], measured_e, memory[j], action, q[j],
-                      obs[j])
+        measure(states[j], params[j], settings[j], geometry[j], memory[j], quantities[j])
+        sense(states[j], params[j], settings[j], quantities[j], memory[j], noise, j, False,
+              measured_s, measured_q)
+        observe_robot(measured_s, params[j], settings[j], measured_q, memory[j], action,
+                      term_settings[j], obs[j])
 
 
 @kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
         "float64[:, ::1], float64[:, ::1], int64, float64[:, ::1], uint64[::1], "
         "float32[:, ::1], float64[::1], float64[:, ::1], int64[::1], float64[:, ::1], "
         "int64[::1], boolean[::1], float64[::1])")
-def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, noise, obs,
-               reward, reward_terms, status, errors, elapsed, active, work):
+def step_batch(states, actions, params, settings, term_settings, geometry, n_sub, memory,
+               noise, obs, reward, reward_terms, status, quantities, elapsed, active, work):
     """One control step of every active robot. Returns 0, or 1 + the first active row
     whose action is not finite (and then changes nothing). Actions are clipped to
     [-1, 1] and scaled by v_max; a robot whose state stops being finite is held at its
@@ -199,18 +209,18 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
         if active[j] and not (math.isfinite(actions[j, ACT_1])
                               and math.isfinite(actions[j, ACT_2])):
             return 1 + j
-    # Scratch vectors as views of ``work`` (allocated once by the batch, WORK_LENGTH +
-    # N_CONSTANTS long): allocating them per call costs more than a one-robot step.
+    # Scratch vectors as views of ``work`` (allocated once by the batch, work_length()
+    # long): allocating them per call costs more than a one-robot step.
     scratch = work[:6 * N_STATES].reshape((6, N_STATES))
     measured_s = work[6 * N_STATES:7 * N_STATES]
-    measured_e = work[7 * N_STATES:7 * N_STATES + N_ERRORS]
-    at = 7 * N_STATES + N_ERRORS
+    measured_q = work[7 * N_STATES:7 * N_STATES + N_QUANTITIES]
+    at = 7 * N_STATES + N_QUANTITIES
     volts, action, applied = work[at:at + 2], work[at + 2:at + 4], work[at + 4:at + 6]
     c = work[at + 6:at + 6 + N_CONSTANTS]
     for j in range(n):
         if not active[j]:
             continue
-        s, m_j, settings_j, q_j = states[j], memory[j], settings[j], q[j]
+        s, m_j, settings_j, t_j = states[j], memory[j], settings[j], term_settings[j]
         control_dt = settings_j[SET_CONTROL_DT]
         v_max = settings_j[SET_V_MAX]
         h = control_dt / n_sub
@@ -229,24 +239,38 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
             finite = finite and math.isfinite(s[m])
         if not finite:
             s[:] = scratch[5]  # keep the last finite state
-        measure(s, params[j], geometry[j], m_j, errors[j])
+        measure(s, params[j], settings_j, geometry[j], m_j, quantities[j])
         if finite:
-            reward[j] = reward_robot(s, params[j], settings_j, errors[j], m_j, action, q_j,
-                                     reward_terms[j])
-            status[j] = status_robot(s, params[j], settings_j, errors[j], m_j, action, q_j)
+            status[j] = status_robot(s, params[j], settings_j, quantities[j], m_j, action, t_j)
+            reward[j] = reward_robot(s, params[j], settings_j, quantities[j], m_j, action, t_j,
+                                     status[j], reward_terms[j])
         else:
             reward[j] = 0.0
             reward_terms[j, :] = 0.0
             status[j] = STATUS_NON_FINITE
-        seen_s, seen_e = s, errors[j]  # ideal sensors: the truth, no copy
+        seen_s, seen_q = s, quantities[j]  # ideal sensors: the truth, no copy
         if settings_j[SET_NOISE_ON] > 0.0 or settings_j[SET_ENCODER_TICKS] > 0.0:
-            sense(s, params[j], settings_j, errors[j], m_j, noise, j, True, measured_s,
-                  measured_e)
-            seen_s, seen_e = measured_s, measured_e
-        m_j[MEM_INTEGRAL] = clip(m_j[MEM_INTEGRAL] + seen_e[ERR_CROSS_TRACK] * control_dt,
-                                 settings_j[SET_INTEGRAL_LIMIT])
+            sense(s, params[j], settings_j, quantities[j], m_j, noise, j, True, measured_s,
+                  measured_q)
+            seen_s, seen_q = measured_s, measured_q
+        task_remember(seen_s, params[j], settings_j, seen_q, m_j)
         m_j[MEM_PREVIOUS_ACTION_1] = action[ACT_1]
         m_j[MEM_PREVIOUS_ACTION_2] = action[ACT_2]
-        observe_robot(seen_s, params[j], settings_j, seen_e, m_j, action, q_j, obs[j])
+        observe_robot(seen_s, params[j], settings_j, seen_q, m_j, action, t_j, obs[j])
         elapsed[j] += 1
     return 0
+
+
+@kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
+        "int64[::1], float64[:, ::1])")
+def score_quantities(quantities, p, settings, term_settings, reward, status, reward_terms):
+    """Status and reward of rows of quantities alone, for a task whose reward and
+    termination terms read only its quantities (a goal task's ``compute_reward``): the
+    same compiled terms as the step, with the robot's state, memory and action zero."""
+    s = np.zeros(N_STATES)
+    memory = np.zeros(N_MEMORY)
+    action = np.zeros(2)
+    for j in range(quantities.shape[0]):
+        status[j] = status_robot(s, p, settings, quantities[j], memory, action, term_settings)
+        reward[j] = reward_robot(s, p, settings, quantities[j], memory, action, term_settings,
+                                 status[j], reward_terms[j])

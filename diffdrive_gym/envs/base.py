@@ -14,11 +14,10 @@ import numpy as np
 from gymnasium import spaces
 
 from diffdrive_gym.engine.batch import RobotBatch
-from diffdrive_gym.engine.slots import ERR_CROSS_TRACK, ERR_SPEED
+from diffdrive_gym.engine.task import Task
 from diffdrive_gym.engine.terms import OBSERVATION_BOUND
 from diffdrive_gym.simulation.layout import S_PHI1, S_PHI2, S_THETA, S_X, S_Y
 from diffdrive_gym.simulation.params import RobotParams
-from diffdrive_gym.tasks.tracking.task import TrackingTask
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -31,8 +30,8 @@ def check_render_mode(render_mode: str | None) -> str | None:
     return render_mode
 
 
-def make_task(task_class: type[TrackingTask] | None, task: TrackingTask | None,
-              settings: Mapping[str, Any]) -> TrackingTask:
+def make_task(task_class: type[Task] | None, task: Task | None,
+              settings: Mapping[str, Any]) -> Task:
     """``task`` (with ``settings`` applied) or ``task_class(**settings)``; unknown setting
     names raise a ValueError listing the allowed ones."""
     if task is None:
@@ -41,9 +40,19 @@ def make_task(task_class: type[TrackingTask] | None, task: TrackingTask | None,
                              "env class (e.g. DiffDriveLineEnv)")
         task_class.check_names(settings)
         return task_class(**settings)
-    if not isinstance(task, TrackingTask):
-        raise ValueError(f"task must be a TrackingTask such as LineTask, got {task!r}")
+    if not isinstance(task, Task):
+        raise ValueError(f"task must be a Task such as LineTask, got {task!r}")
     return task.replace(**settings) if settings else task
+
+
+def check_seed(name: str, seed: Any) -> int | None:
+    """``seed`` as an int if it is None or an integer >= 0 (bool excluded), else a
+    ValueError naming ``name`` (Gymnasium takes Python ints only)."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{name} must be None or an integer >= 0, got {seed!r}")
+    return int(seed)
 
 
 def as_action_array(action: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -67,16 +76,17 @@ class TaskEnvMixin:
     the next step).
     """
 
-    task_class: ClassVar[type[TrackingTask] | None] = None
+    task_class: ClassVar[type[Task] | None] = None
     """The task made when none is given (the tasks' env classes set it)."""
     batch: RobotBatch
     _renderers: list[Any] | tuple = ()  # until made: close() after a failed __init__ works
 
-    def _make_batch(self, n: int, task: TrackingTask | None, params: Any, hub_force: str,
+    def _make_batch(self, n: int, task: Task | None, params: Any, hub_force: str,
                     settings: Mapping[str, Any]) -> None:
         task = make_task(self.task_class, task, settings)
         self.batch = RobotBatch(n, task, RobotParams.coerce(params), hub_force)
         self._renderers: list[Any] = []
+        self._groups = task.observation_groups()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -96,7 +106,7 @@ class TaskEnvMixin:
         return (*own, *(f.name for f in dataclasses.fields(cls.task_class)))
 
     @property
-    def task(self) -> TrackingTask:
+    def task(self) -> Task:
         """The task (a frozen dataclass); change it with :meth:`set_task`."""
         return self.batch.task
 
@@ -128,10 +138,26 @@ class TaskEnvMixin:
         """Names of the ``info["termination_reason"]`` codes (0: "none")."""
         return self.batch.kernels.termination_reasons
 
-    def _single_spaces(self) -> tuple[spaces.Box, spaces.Box]:
-        n_obs = len(self.observation_names)
-        return (spaces.Box(-1.0, 1.0, (2,), np.float32),
-                spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (n_obs,), np.float32))
+    def _single_spaces(self) -> tuple[spaces.Box, spaces.Space]:
+        """The action space and one robot's observation space: a Box, or for a task with
+        observation groups (a goal task) a Dict of Boxes, one per group."""
+        action = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        if self._groups is None:
+            n_obs = len(self.observation_names)
+            return action, spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (n_obs,),
+                                      np.float32)
+        return action, spaces.Dict({
+            key: spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (part.stop - part.start,),
+                            np.float32)
+            for key, part in self._groups.items()})
+
+    def _observation(self, rows: int | slice) -> np.ndarray | dict[str, np.ndarray]:
+        """A copy of the observation of robot ``rows`` (an int) or of a slice of robots: the
+        row(s), or a dict of each group's columns."""
+        obs = self.batch.obs
+        if self._groups is None:
+            return obs[rows].copy()
+        return {key: obs[rows, part].copy() for key, part in self._groups.items()}
 
     def _renderer(self, j: int, mode: str) -> Any:
         from diffdrive_gym.render import Renderer
@@ -141,17 +167,17 @@ class TaskEnvMixin:
         return self._renderers[j]
 
     def _draw(self, j: int, mode: str) -> np.ndarray | None:
-        """Draw robot j with its renderer (see ``diffdrive_gym.render``)."""
+        """Draw robot j with its renderer: the task's shapes and readout (see
+        ``diffdrive_gym.render``)."""
         batch = self.batch
         state = batch.states[j]
         params = batch.params_nominal
+        task = batch.tasks[j]
         return self._renderer(j, mode).draw(
             pose=state[[S_X, S_Y, S_THETA]], wheel_angles=state[[S_PHI1, S_PHI2]],
-            half_width=params.w, wheel_radius=params.r,
-            cross_track_error=float(batch.errors[j, ERR_CROSS_TRACK]),
-            speed=float(batch.errors[j, ERR_SPEED]),
-            time=batch.elapsed[j] * batch.task.control_dt, wheel_thickness=params.t_w,
-            **batch.task.drawing(batch.geometry[j]),
+            shapes=task.shapes(batch.geometry[j]), half_width=params.w,
+            wheel_radius=params.r, readout=task.readout(batch.quantities[j]),
+            time=batch.elapsed[j] * task.control_dt, wheel_thickness=params.t_w,
         )
 
     def _forget_trails(self, rows: Any) -> None:

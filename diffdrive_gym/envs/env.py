@@ -7,18 +7,18 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode
+from diffdrive_gym.engine.task import Task
+from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode, check_seed
 from diffdrive_gym.simulation.params import RobotParams
-from diffdrive_gym.tasks.tracking.task import TrackingTask
 
 _ONE_ROW = np.zeros(1, dtype=np.int64)
 
 
-class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
+class DiffDriveEnv(TaskEnvMixin, gym.Env):
     """One robot on a task (see the registered envs' docstrings for the MDP).
 
     Args:
-        task: the task (a ``TrackingTask`` such as ``LineTask``); default: the class's
+        task: the task (a ``Task`` such as ``LineTask``); default: the class's
             ``task_class()`` with ``task_settings`` applied.
         params: the nominal robot, a RobotParams or a dict of its fields (K1, K2 are
             drawn per episode).
@@ -29,7 +29,7 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
-    def __init__(self, task: TrackingTask | None = None, params: RobotParams | dict | None = None,
+    def __init__(self, task: Task | None = None, params: RobotParams | dict | None = None,
                  hub_force: str = "wheel", render_mode: str | None = None,
                  **task_settings: Any) -> None:
         self.render_mode = check_render_mode(render_mode)
@@ -41,20 +41,20 @@ class DiffDriveEnv(TaskEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         checked = self.task.check_options(options)
-        super().reset(seed=seed)
+        super().reset(seed=check_seed("seed", seed))
         self.batch.reset_row(0, self.np_random, checked)
         self.batch.observe(_ONE_ROW)
         self._forget_trails(0)
         if self.render_mode == "human":
             self.render()
-        return self.batch.obs[0].copy(), self.batch.infos(0)
+        return self._observation(0), self.batch.infos(0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         batch = self.batch
         batch.step(as_action_array(action, (2,))[None])
         if self.render_mode == "human":
             self.render()
-        return (batch.obs[0].copy(), float(batch.reward[0]), bool(batch.status[0]), False,
+        return (self._observation(0), float(batch.reward[0]), bool(batch.status[0]), False,
                 batch.infos(0))
 
     def render(self) -> np.ndarray | None:

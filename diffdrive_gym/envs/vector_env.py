@@ -11,9 +11,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode
+from diffdrive_gym.engine.task import Task
+from diffdrive_gym.envs.base import TaskEnvMixin, as_action_array, check_render_mode, check_seed
 from diffdrive_gym.simulation.params import RobotParams
-from diffdrive_gym.tasks.tracking.task import TrackingTask
 from diffdrive_gym.validation import positive_integer
 
 RENDER_ENVS = ("all", "first")
@@ -42,9 +42,10 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
 
     Args:
         num_envs: number of robots, >= 1.
-        max_episode_steps: the vector env truncates by itself (400: 20 s); ``truncated``
-            is set at the limit even when the episode also terminated on that step, as
-            ``TimeLimit`` does.
+        max_episode_steps: the vector env truncates by itself (default: the task's
+            ``MAX_EPISODE_STEPS``, as its registered ids; 400: 20 s for line and path);
+            ``truncated`` is set at the limit even when the episode also terminated on
+            that step, as ``TimeLimit`` does.
         autoreset_mode: ``AutoresetMode`` or its value. NEXT_STEP (default): the step
             after an episode ends returns the new episode's first observation, reward 0,
             terminated = truncated = False, and that env's action is neither applied nor
@@ -69,13 +70,15 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
     _window = None
 
-    def __init__(self, num_envs: int, task: TrackingTask | None = None,
+    def __init__(self, num_envs: int, task: Task | None = None,
                  params: RobotParams | dict | None = None, hub_force: str = "wheel",
-                 max_episode_steps: int = 400,
+                 max_episode_steps: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  render_mode: str | None = None, render_envs: str = "all",
                  **task_settings: Any) -> None:
         self.num_envs = positive_integer("num_envs", num_envs)
+        if max_episode_steps is None:
+            max_episode_steps = (task or self.task_class or Task).MAX_EPISODE_STEPS
         self.max_episode_steps = positive_integer("max_episode_steps", max_episode_steps)
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
@@ -119,22 +122,25 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
         else:
             checked = [self.task.check_options(options)] * n
         if seed is not None:
-            seeds = list(seed) if isinstance(seed, (list, tuple, np.ndarray)) else \
-                [int(seed) + i for i in range(n)]
-            if len(seeds) != n:
-                raise ValueError(f"seed must be an int or {n} ints, got {seed!r}")
+            if isinstance(seed, (list, tuple, np.ndarray)):
+                seeds = [check_seed(f"seed[{j}]", s) for j, s in enumerate(seed)]
+                if len(seeds) != n:
+                    raise ValueError(f"seed must be an int or {n} ints, got {seed!r}")
+            else:
+                first = check_seed("seed", seed)
+                seeds = [first + i for i in range(n)]
             for j in np.flatnonzero(mask):
                 if seeds[j] is not None:
-                    self._rngs[j] = seeding.np_random(int(seeds[j]))[0]
+                    self._rngs[j] = seeding.np_random(seeds[j])[0]
             if seeds[0] is not None and mask[0]:
-                self._np_random, self._np_random_seed = self._rngs[0], int(seeds[0])
+                self._np_random, self._np_random_seed = self._rngs[0], seeds[0]
         rows = np.flatnonzero(mask).astype(np.int64)
         for j in rows:
             self.batch.reset_row(j, self._rngs[j], checked[j])
         self.batch.observe(rows)
         self._ended[rows] = False
         self._forget_trails(rows)
-        return self.batch.obs.copy(), self._infos(mask)
+        return self._observation(slice(None)), self._infos(mask)
 
     def step(self, actions: Any
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -161,13 +167,14 @@ class DiffDriveVectorEnv(TaskEnvMixin, VectorEnv):
             done = np.flatnonzero(ended)
             final_obs = np.empty(self.num_envs, dtype=object)
             for j in done:
-                final_obs[j] = batch.obs[j].copy()
+                final_obs[j] = self._observation(int(j))
             final = {"final_obs": final_obs, "final_info": batch.infos(slice(None))}
             self.restart(done)
             infos = {**self._infos(self._all_true), **_masked(final, ended)}
-            return batch.obs.copy(), reward, terminated, truncated, infos
+            return self._observation(slice(None)), reward, terminated, truncated, infos
         self._ended = ended
-        return batch.obs.copy(), reward, terminated, truncated, self._infos(self._all_true)
+        return (self._observation(slice(None)), reward, terminated, truncated,
+                self._infos(self._all_true))
 
     def restart(self, rows: np.ndarray) -> None:
         """Start new episodes now for the envs in ``rows`` (int64 indices), from their own

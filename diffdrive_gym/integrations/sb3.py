@@ -36,6 +36,10 @@ from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
 from diffdrive_gym.integrations.command_history import CommandBuffer, check_length
 from diffdrive_gym.registration import ENV_ID
 
+PURE_METHODS = ("compute_reward", "compute_terminated", "compute_truncated")
+"""Methods that are functions of their arguments (a goal env's; SB3's HerReplayBuffer
+calls ``env_method("compute_reward", ..., indices=[0])``): called once for any indices."""
+
 
 class DiffDriveVecEnv(VecEnv):
     """The native vector env of ``env_id`` behind SB3's ``VecEnv`` interface.
@@ -48,8 +52,12 @@ class DiffDriveVecEnv(VecEnv):
     ``get_attr``, ``set_attr`` and ``env_method`` honour ``indices``: task settings may
     differ per env (``set_attr("motor_constant_range", (0.9, 1.1), indices=[0])``), and
     ``env_method("reset", indices=[...])`` resets only those envs. Infos carry only
-    ``terminal_observation`` and ``TimeLimit.truncated`` (building per-env dicts of every
-    key would cost more than the step); the native env's infos hold the rest.
+    ``terminal_observation``, ``TimeLimit.truncated`` and, for a task with a success
+    termination, ``is_success`` at the end of an episode (what SB3's success-rate
+    logging reads; building per-env dicts of every key would cost more than the step);
+    the native env's infos hold the rest. A goal task's Dict observations come as SB3's
+    dict of arrays (``MultiInputPolicy``), and ``env_method("compute_reward", ...)``
+    works for HER (``PURE_METHODS``).
     """
 
     def __init__(self, num_envs: int, env_id: str = ENV_ID, **env_kwargs: Any) -> None:
@@ -80,9 +88,12 @@ class DiffDriveVecEnv(VecEnv):
         obs, reward, terminated, truncated, info = self.venv.step(self._actions)
         dones = terminated | truncated
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        success = info["final_info"].get("is_success") if dones.any() else None
         for j in np.flatnonzero(dones):
             infos[j]["terminal_observation"] = info["final_obs"][j]
             infos[j]["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
+            if success is not None:
+                infos[j]["is_success"] = bool(success[j])
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -121,9 +132,9 @@ class DiffDriveVecEnv(VecEnv):
         if method_name == "set_task":
             self.venv.set_task(rows, *method_args, **method_kwargs)
             return [None for _ in rows]
-        if len(rows) != self.num_envs:
+        if len(rows) != self.num_envs and method_name not in PURE_METHODS:
             raise ValueError(f"{method_name} acts on the whole batch: pass indices=None "
-                             "(per-env methods: reset, set_task)")
+                             f"(per-env methods: reset, set_task; pure: {PURE_METHODS})")
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result for _ in rows]
 

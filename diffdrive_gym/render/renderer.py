@@ -1,9 +1,10 @@
 """Top-down pictures of the robot: frames (``"rgb_array"``) and a window (``"human"``).
 
-The view follows the robot. It shows the line to follow, the body, both wheels (with a tread
-pattern that turns with the wheel angles), the recent path of the wheel-base centre Cw, a
-light metre grid, a 1 m scale bar, the world axes and a small readout of the cross-track
-error and speed.
+The view follows the robot. It shows the shapes the task asks for (a line to follow, a
+path, a goal pose: :mod:`diffdrive_gym.engine.shapes`), the body, both wheels (with a
+tread pattern that turns with the wheel angles), the recent path of the wheel-base centre
+Cw, a light metre grid, a 1 m scale bar, the world axes and a small readout of what the
+task reports (e.g. the cross-track error and speed).
 
 World coordinates are the post's frame N in metres: N.x points right on the screen, N.y up.
 The robot's frame R has R.x forward and R.y to the left; hub 1 sits at -w R.y, hub 2 at +w R.y.
@@ -13,7 +14,7 @@ never touches ``pygame.display``, so it works on a machine without a display and
 ``SDL_VIDEODRIVER`` unset. The code uses only API common to pygame and pygame-ce.
 
 >>> renderer = Renderer("rgb_array", render_fps=20)              # doctest: +SKIP
->>> frame = renderer.draw((0, 0, 0), (0, 0), (0, 0), 0.0, 0.6, 0.15, 0.0, 2.0)  # doctest: +SKIP
+>>> frame = renderer.draw((0, 0, 0), (0, 0), [DirectedLine((0, 0), 0.0)])  # doctest: +SKIP
 >>> frame.shape, frame.dtype                                        # doctest: +SKIP
 ((400, 600, 3), dtype('uint8'))
 """
@@ -29,12 +30,15 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
+from diffdrive_gym.engine.shapes import DirectedLine, Polyline, PoseMarker, Reading, Shape
+
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
 
 # Palette (RGB). Public so tests and callers can find things in a frame.
 BACKGROUND = (247, 248, 250)
 GRID_COLOUR = (226, 230, 236)
 LINE_COLOUR = (234, 118, 24)
+GOAL_COLOUR = (22, 163, 74)
 TRAIL_COLOUR = (37, 99, 235)
 BODY_COLOUR = (51, 65, 85)
 BODY_EDGE = (15, 23, 42)
@@ -215,7 +219,8 @@ class Window:
 
 
 class Renderer:
-    """Top-down view that follows the robot: the line, body, both wheels, recent trail, readout.
+    """Top-down view that follows the robot: the task's shapes, body, both wheels, recent
+    trail, readout.
 
     Args:
         render_mode: ``"rgb_array"`` (``draw`` returns frames; no display needed) or
@@ -273,23 +278,22 @@ class Renderer:
         self._trail.clear()
 
     def draw(self, pose: Sequence[float] | np.ndarray, wheel_angles: Sequence[float] | np.ndarray,
-             line_point: Sequence[float] | np.ndarray | None = None,
-             line_heading: float | None = None, half_width: float = 0.6,
-             wheel_radius: float = 0.15, cross_track_error: float = 0.0, speed: float = 0.0,
-             time: float | None = None, title: str | None = None, *,
-             wheel_thickness: float | None = None,
-             path_points: np.ndarray | None = None) -> np.ndarray | None:
+             shapes: Sequence[Shape] = (), half_width: float = 0.6, wheel_radius: float = 0.15,
+             readout: Sequence[Reading] = (), time: float | None = None,
+             title: str | None = None, *, wheel_thickness: float | None = None
+             ) -> np.ndarray | None:
         """Draw one frame centred on the robot and add its position to the trail.
 
         Args:
             pose: (x, y, theta) of Cw in N, m, m, rad.
             wheel_angles: (phi1, phi2), rad, the wheels' rotations about R.y.
-            line_point: (x, y) m, a point on the line; line_heading: rad, its direction
-                (the chevrons on the line point this way).
-            path_points: instead of a line, the samples (n, 2) m of a path to draw.
+            shapes: what the task asks to draw (``diffdrive_gym.engine.shapes``): a
+                directed line, a polyline, a pose marker; a line or a marker out of view
+                gets an arrow at the frame's edge pointing to it.
             half_width: w, m, > 0 (hubs at -w R.y and +w R.y).
             wheel_radius: r, m, > 0 (the wheels are drawn 2r long).
-            cross_track_error: m, speed: m/s, time: s (optional) - shown in the readout.
+            readout: rows of the readout panel (``Reading``: label, value, format, unit).
+            time: s (optional), the readout's first row.
             title: optional first line of the readout (e.g. "env 3").
             wheel_thickness: m, > 0, default min(r, w/2).
 
@@ -301,27 +305,20 @@ class Renderer:
         """
         pose = _vector("pose", pose, 3)
         wheel_angles = _vector("wheel_angles", wheel_angles, 2)
-        if path_points is not None:
-            path_points = np.asarray(path_points, dtype=np.float64)
-            if path_points.ndim != 2 or path_points.shape[1] != 2 or len(path_points) < 2 \
-                    or not np.all(np.isfinite(path_points)):
-                raise ValueError("path_points must be (n >= 2, 2) finite numbers, got shape "
-                                 f"{path_points.shape}")
-            line_point, line_heading = path_points[0], 0.0
-        elif line_point is None or line_heading is None:
-            raise ValueError("draw needs line_point and line_heading, or path_points")
-        line_point = _vector("line_point", line_point, 2)
-        if not np.all(np.isfinite(line_point)):
-            raise ValueError(f"line_point must be finite, got {tuple(line_point)}")
-        line_heading = _finite("line_heading", line_heading)
+        shapes = tuple(shapes)
+        for shape in shapes:
+            if not isinstance(shape, (DirectedLine, Polyline, PoseMarker)):
+                raise ValueError(f"shapes must be DirectedLine, Polyline or PoseMarker, got "
+                                 f"{shape!r}")
         half_width = _positive("half_width", half_width)
         wheel_radius = _positive("wheel_radius", wheel_radius)
         if wheel_thickness is None:
             wheel_thickness = min(wheel_radius, 0.5 * half_width)
         wheel_thickness = _positive("wheel_thickness", wheel_thickness)
-        cross_track_error = _number("cross_track_error", cross_track_error)
-        speed = _number("speed", speed)
-        time = None if time is None else _number("time", time)
+        rows = [("time", _format(_number("time", time), ".2f", "s"))] if time is not None else []
+        for reading in readout:
+            value = _number(reading.label, reading.value)
+            rows.append((reading.label, _format(value, reading.spec, reading.unit)))
 
         state_finite = bool(np.all(np.isfinite(pose)) and np.all(np.isfinite(wheel_angles)))
         if state_finite and self.trail_length > 0:
@@ -333,27 +330,21 @@ class Renderer:
         elif self._trail:
             centre = np.array(self._trail[-1])
         else:
-            centre = line_point.copy()
+            centre = shapes[0].anchor if shapes else np.zeros(2)
 
         canvas = self._canvas
         canvas.fill(BACKGROUND)
         self._draw_grid(canvas, centre)
-        if path_points is not None:
-            line_visible = self._draw_path(canvas, centre, path_points)
-        else:
-            line_visible = self._draw_line(canvas, centre, line_point, line_heading)
+        hidden = [shape for shape in shapes if not self._draw_shape(canvas, centre, shape)]
         self._draw_trail(canvas, centre)
         if state_finite:
             self._draw_robot(canvas, centre, pose, wheel_angles, half_width, wheel_radius,
                              wheel_thickness)
         frame = self._downsample(canvas)
-        if not line_visible and path_points is None:
-            self._draw_line_pointer(frame, centre, line_point, line_heading)
+        for shape in hidden:
+            self._draw_pointer(frame, centre, shape)
         self._draw_scale_bar(frame)
         self._draw_axes(frame)
-        rows = [("time", _format(time, ".2f", "s"))] if time is not None else []
-        rows += [("cross-track", _format(cross_track_error, "+.3f", "m")),
-                 ("speed", _format(speed, ".2f", "m/s"))]
         self._draw_readout(frame, title, rows, None if state_finite else "state not finite")
 
         if self._window is not None:
@@ -431,9 +422,10 @@ class Renderer:
                               2 * self.supersample)
         return True
 
-    def _draw_path(self, canvas: Any, centre: np.ndarray, points: np.ndarray) -> bool:
-        """The path's samples within view as a polyline, with a dot every 2 m of samples;
-        False if none is in view."""
+    def _draw_path(self, canvas: Any, centre: np.ndarray, points: np.ndarray,
+                   dot_spacing: float) -> bool:
+        """The points within view as a polyline, with a dot every ``dot_spacing`` m of
+        points; False if none is in view."""
         half_x, half_y = self._half_view()
         visible = (np.abs(points[:, 0] - centre[0]) <= half_x + 1.0) & \
             (np.abs(points[:, 1] - centre[1]) <= half_y + 1.0)
@@ -446,7 +438,7 @@ class Renderer:
                 self._pygame.draw.lines(canvas, LINE_COLOUR, False,
                                         self._to_canvas(points[run], centre),
                                         3 * self.supersample)
-        step = max(1, round(2.0 / max(np.hypot(*(points[1] - points[0])), 1e-9)))
+        step = max(1, round(dot_spacing / max(np.hypot(*(points[1] - points[0])), 1e-9)))
         for point in self._to_canvas(points[::step][visible[::step]], centre):
             self._pygame.draw.circle(canvas, LINE_COLOUR, point, 3 * self.supersample)
         return True
@@ -607,21 +599,57 @@ class Renderer:
             self._text(frame, label, (tip[0] + 3 * abs(dx), tip[1] - 2 * abs(dy)), TEXT_MUTED,
                        anchor=anchor)
 
-    def _draw_line_pointer(self, frame: Any, centre: np.ndarray, line_point: np.ndarray,
-                           line_heading: float) -> None:
-        """When the line is out of view: an arrow at the frame's edge pointing to it."""
-        foot, _, distance, _ = self._line_geometry(centre, line_point, line_heading)
+    def _draw_shape(self, canvas: Any, centre: np.ndarray, shape: Shape) -> bool:
+        """Draw one shape; False if it is out of view."""
+        if isinstance(shape, DirectedLine):
+            return self._draw_line(canvas, centre, np.array(shape.point), shape.heading)
+        if isinstance(shape, Polyline):
+            return self._draw_path(canvas, centre, shape.points, shape.dot_spacing)
+        return self._draw_pose_marker(canvas, centre, shape)
+
+    def _draw_pose_marker(self, canvas: Any, centre: np.ndarray, marker: PoseMarker) -> bool:
+        """A ring of the marker's radius (at least 6 px), a dot, and an arrow 0.4 m long
+        along its heading; False if out of view."""
+        half_x, half_y = self._half_view()
+        target = np.array([marker.x, marker.y])
+        if np.any(np.abs(target - centre) > np.array([half_x, half_y]) + 0.5):
+            return False
+        pygame, ss = self._pygame, self.supersample
+        tip = target + 0.4 * np.array([math.cos(marker.theta), math.sin(marker.theta)])
+        points = self._to_canvas(np.array([target, tip]), centre)
+        radius = max(marker.radius * self._scale, 6 * ss)
+        pygame.draw.circle(canvas, GOAL_COLOUR, points[0], radius, 2 * ss)
+        pygame.draw.circle(canvas, GOAL_COLOUR, points[0], 3 * ss)
+        pygame.draw.line(canvas, GOAL_COLOUR, points[0], points[1], 3 * ss)
+        direction = (points[1] - points[0]) / max(np.linalg.norm(points[1] - points[0]), 1e-9)
+        side = np.array([-direction[1], direction[0]])
+        head = [points[1], points[1] - 10 * ss * direction + 6 * ss * side,
+                points[1] - 10 * ss * direction - 6 * ss * side]
+        pygame.draw.polygon(canvas, GOAL_COLOUR, head)
+        return True
+
+    def _draw_pointer(self, frame: Any, centre: np.ndarray, shape: Shape) -> None:
+        """For a line or a marker out of view: an arrow at the frame's edge pointing to it
+        (its nearest point), labelled with the distance."""
+        if isinstance(shape, DirectedLine):
+            target, _, _, _ = self._line_geometry(centre, np.array(shape.point), shape.heading)
+            colour, label = LINE_COLOUR, shape.label
+        elif isinstance(shape, PoseMarker):
+            target, colour, label = np.array([shape.x, shape.y]), GOAL_COLOUR, shape.label
+        else:
+            return
+        distance = float(np.linalg.norm(target - centre))
         if distance == 0.0:
             return
-        towards = (foot - centre) / distance
+        towards = (target - centre) / distance
         screen = np.array([towards[0], -towards[1]])  # y down on screen
         half = np.array([0.5 * self.width - 30.0, 0.5 * self.height - 30.0])
         reach = float(np.min(half / np.maximum(np.abs(screen), 1e-12)))
         tip = np.array([0.5 * self.width, 0.5 * self.height]) + reach * screen
         side = np.array([-screen[1], screen[0]])
         head = [tip, tip - 14 * screen + 7 * side, tip - 14 * screen - 7 * side]
-        self._pygame.draw.polygon(frame, LINE_COLOUR, head)
-        self._text(frame, f"line {distance:.1f} m", tuple(tip - 26 * screen), LINE_COLOUR,
+        self._pygame.draw.polygon(frame, colour, head)
+        self._text(frame, f"{label} {distance:.1f} m", tuple(tip - 26 * screen), colour,
                    anchor="center")
 
 

@@ -28,29 +28,3 @@ def constants(p, c):
 def rhs(s, v, c, out):
     """Write the derivative of state s (9,) under volts v (2,) and constants c into out."""
     raise _generated_only("rhs")
-
-
-# Per task (envs/assemble.py): the step's task-specific parts, generated from its terms.
-
-STATUS_NON_FINITE = 0
-"""The status of a robot whose state stopped being finite: 1 + the task's termination terms."""
-
-
-def reference_errors(s, p, geometry, memory, errors):
-    """Fill the ERR_* slots of errors from the task's reference (e.g. tasks/line/reference.py)."""
-    raise _generated_only("reference_errors")
-
-
-def observe_robot(s, p, settings, errors, memory, action, q, obs):
-    """Fill one observation row from the task's observation terms."""
-    raise _generated_only("observe_robot")
-
-
-def reward_robot(s, p, settings, errors, memory, action, q, terms):
-    """The reward from the task's reward terms; their values go to terms."""
-    raise _generated_only("reward_robot")
-
-
-def status_robot(s, p, settings, errors, memory, action, q):
-    """0, or the number (from 1) of the first termination term that fires."""
-    raise _generated_only("status_robot")

@@ -1,9 +1,10 @@
-"""The tasks, one folder each: what the robot is asked to do.
+"""The tasks, one folder each: what the robot is asked to do (``registration.TASKS``
+lists them; :mod:`~diffdrive_gym.tasks.tracking` holds what the line and path tasks
+share: speed, start spread, their quantities, memory, sensors, terms and decoding).
 
-- :mod:`~diffdrive_gym.tasks.tracking`: what the tracking tasks share (speeds, motor
-  mismatch, start spread, limits, reward weights, sensors; their terms);
-- :mod:`~diffdrive_gym.tasks.line`: follow a straight line (``DiffDriveLine-v0/v1``);
-- :mod:`~diffdrive_gym.tasks.path`: follow a smooth curved path (``DiffDrivePath-v0/v1``).
+Each task folder holds ``task.py`` (the task: settings, quantities, terms, start,
+drawing, decoding), ``env.py`` (its env classes and MDP docstring) and ``ids.py`` (its
+registered ids), which ``diffdrive_gym.registration`` reads.
 """
 
 from diffdrive_gym.tasks.line.env import DiffDriveLineEnv, DiffDriveLineVectorEnv

@@ -6,14 +6,18 @@ from __future__ import annotations
 from diffdrive_gym.engine.docs import fill
 from diffdrive_gym.envs.env import DiffDriveEnv
 from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
+from diffdrive_gym.tasks.line.ids import ENV_IDS
 from diffdrive_gym.tasks.line.task import LineTask
 
 
 class DiffDriveLineEnv(DiffDriveEnv):
-    """The post's differential-drive robot, asked to follow a straight line at a set speed.
+    DOC_TEMPLATE = """\
+    The post's differential-drive robot, asked to follow a straight line at a set speed.
 
     The two motors' constants K1, K2 differ per episode (the post's point: a 1 % weaker
     motor drifts about 2.5 m in 10 s open loop), and they are hidden from the policy.
+
+    {ids_table}
 
     ## Action space
     ``Box(-1, 1, (2,), float32)``: motor voltages V_i = a_i * ``v_max`` (24 V). Actions
@@ -28,15 +32,18 @@ class DiffDriveLineEnv(DiffDriveEnv):
     {observation_table}
 
     ## Reward
-    reward = prod(gates) * sum(weight * summand) * prod(1 - weight * penalty), in [0, 1]:
+    reward = prod(gates) * sum(weight * summand) * prod(1 - weight * penalty):
 
     {reward_table}
 
-    With the defaults: ``r_speed * (0.7 r_track + 0.3 r_heading) * (1 - 0.1 effort)``.
+    With the v0 defaults: ``r_speed * (0.7 r_track + 0.3 r_heading) * (1 - 0.1 effort)``.
     The speed gate multiplies everything, so parking on the line (v = 0: exp(-16)) or
     backing up scores about 0 while tracking at v_ref scores about 1; rewards are never
     negative, so ending an episode early never pays. ``info["reward_<term>"]`` holds
-    each term's value.
+    each term's value. The optional terms (``approach``, ``action_rate``) exist when
+    their weight is > 0 when the env is made; their weight may then change between
+    episodes (also to 0), but a term that was not made cannot be switched on later
+    (ValueError: make a new env).
 
     ## Starting state
     At rest, K1 and K2 independently uniform in ``motor_constant_range`` (0.95, 1.05),
@@ -56,26 +63,22 @@ class DiffDriveLineEnv(DiffDriveEnv):
     Truncated after 400 steps (20 s) by the registration's ``max_episode_steps``.
 
     ## Info
-    On reset and every step, numpy scalars and arrays: ``"pose"`` (x, y, theta) m, rad;
-    ``"cross_track_error"`` m; ``"heading_error"`` rad; ``"speed"`` m/s; ``"progress"``
-    m along the line; ``"motor_constants"`` (K1, K2); ``"termination_reason"`` (int);
-    ``"reward_<term>"`` per reward term.
+    On reset and every step, numpy scalars and arrays:
+
+    {info_table}
 
     ## Arguments
     ``params`` (RobotParams or dict of its fields; K1, K2 are drawn per episode),
     ``hub_force`` ("wheel" or "post"), ``render_mode`` (None, "rgb_array" or "human"),
-    ``task`` (a ``LineTask``) and any ``LineTask`` field: ``control_dt`` (0.05 s),
-    ``v_max`` (24 V), ``v_ref`` (2 m/s), ``line_point`` ((0, 0) m), ``line_heading``
-    (0 rad: along +x), ``motor_constant_range``, ``motor_constant_bounds``,
-    ``start_offset``, ``start_heading``, ``max_cross_track``, ``max_heading_error``, the
-    reward weights ``track_weight``, ``heading_weight``, ``approach_weight``,
-    ``effort_weight``, ``action_rate_weight`` (and the lengths ``track_length``,
-    ``approach_length``, ``action_rate_scale``), and ``extra_observations`` / ``extra_rewards`` /
-    ``extra_terminations`` (more terms). Settings in ``LineTask.EPISODE_SETTINGS`` are
-    attributes, settable between episodes (``set_attr`` in every vectorisation mode).
-    The RK4 substeps per control step are fixed when the env is made from the model's
-    fastest pole over ``motor_constant_bounds`` (margin 2; ``core.stable_substeps``), so
-    the same seed and options give the same episode bit for bit whatever came before.
+    ``task`` (a ``LineTask``) and any setting of the task (the values of each id):
+
+    {settings_table}
+
+    Settings that may change between episodes are attributes, settable between episodes
+    (``set_attr`` in every vectorisation mode). The RK4 substeps per control step are
+    fixed when the env is made from the model's fastest pole over
+    ``motor_constant_bounds`` (margin 2; ``core.stable_substeps``), so the same seed and
+    options give the same episode bit for bit whatever came before.
 
     ## Version history
     - v1: the reward gains the action-rate penalty (``action_rate_weight``), so a policy
@@ -86,7 +89,7 @@ class DiffDriveLineEnv(DiffDriveEnv):
     task_class = LineTask
 
 
-DiffDriveLineEnv.__doc__ = fill(DiffDriveLineEnv.__doc__, LineTask())
+DiffDriveLineEnv.__doc__ = fill(DiffDriveLineEnv.DOC_TEMPLATE, ENV_IDS, LineTask)
 
 
 class DiffDriveLineVectorEnv(DiffDriveVectorEnv):

@@ -3,46 +3,37 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.reference import Reference, wrap_angle
-from diffdrive_gym.engine.slots import (
-    ERR_CROSS_TRACK,
-    ERR_CURVATURE,
-    ERR_HEADING,
-    ERR_PREVIEW_0,
-    ERR_PREVIEW_1,
-    ERR_PREVIEW_2,
-    ERR_PROGRESS,
-)
+from diffdrive_gym.engine.geometry import Geometry, wrap_angle
+from diffdrive_gym.engine.shapes import DirectedLine
 from diffdrive_gym.simulation.codegen import kernel
 from diffdrive_gym.simulation.layout import S_THETA, S_X, S_Y
+from diffdrive_gym.tasks.tracking.quantities import (
+    QTY_CROSS_TRACK_ERROR,
+    QTY_HEADING_ERROR,
+    QTY_PROGRESS,
+)
 
 LINE_X, LINE_Y, LINE_HEADING = range(3)
 LINE_GEOMETRY_LENGTH = 3
 
 
 @kernel()
-def line_errors(s, p, geometry, memory, errors):
+def line_errors(s, p, settings, geometry, memory, quantities):
     """Errors against the straight line through (LINE_X, LINE_Y) along LINE_HEADING."""
     heading = geometry[LINE_HEADING]
     dx = s[S_X] - geometry[LINE_X]
     dy = s[S_Y] - geometry[LINE_Y]
-    errors[ERR_CROSS_TRACK] = -math.sin(heading) * dx + math.cos(heading) * dy
-    errors[ERR_HEADING] = wrap_angle(s[S_THETA] - heading)
-    errors[ERR_PROGRESS] = math.cos(heading) * dx + math.sin(heading) * dy
-    errors[ERR_CURVATURE] = 0.0
-    errors[ERR_PREVIEW_0] = 0.0
-    errors[ERR_PREVIEW_1] = 0.0
-    errors[ERR_PREVIEW_2] = 0.0
+    quantities[QTY_CROSS_TRACK_ERROR] = -math.sin(heading) * dx + math.cos(heading) * dy
+    quantities[QTY_HEADING_ERROR] = wrap_angle(s[S_THETA] - heading)
+    quantities[QTY_PROGRESS] = math.cos(heading) * dx + math.sin(heading) * dy
 
 
-
-LINE = Reference("line", line_errors, (wrap_angle,),
-                 {"LINE_X": LINE_X, "LINE_Y": LINE_Y, "LINE_HEADING": LINE_HEADING},
-                 LINE_GEOMETRY_LENGTH)
+LINE = Geometry("line", line_errors, (wrap_angle,),
+                {"LINE_X": LINE_X, "LINE_Y": LINE_Y, "LINE_HEADING": LINE_HEADING},
+                LINE_GEOMETRY_LENGTH)
 
 
 def line_geometry(point: tuple[float, float], heading: float) -> np.ndarray:
@@ -62,7 +53,6 @@ def line_start_pose(geometry: np.ndarray, offset: float, heading_error: float) -
                      heading + heading_error])
 
 
-def line_drawing(geometry: np.ndarray) -> dict[str, Any]:
-    """The renderer's keywords for the line."""
-    return {"line_point": (geometry[LINE_X], geometry[LINE_Y]),
-            "line_heading": geometry[LINE_HEADING]}
+def line_shapes(geometry: np.ndarray) -> tuple[DirectedLine]:
+    """The line, as the renderer draws it."""
+    return (DirectedLine((geometry[LINE_X], geometry[LINE_Y]), geometry[LINE_HEADING]),)

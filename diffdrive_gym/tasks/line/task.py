@@ -2,34 +2,31 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.reference import Reference
+from diffdrive_gym.engine.geometry import Geometry
+from diffdrive_gym.engine.settings import FINITE, Vector, setting
+from diffdrive_gym.engine.task import task_dataclass
 from diffdrive_gym.tasks.line import reference as line_reference
 from diffdrive_gym.tasks.tracking.task import TrackingTask
-from diffdrive_gym.validation import finite_number, finite_vector
 
 
-@dataclasses.dataclass(frozen=True)
+@task_dataclass
 class LineTask(TrackingTask):
     """Follow the straight line through ``line_point`` (m) along ``line_heading`` (rad,
     0 = +x), driving in its direction; see :class:`TrackingTask` for the rest."""
 
-    line_point: tuple[float, float] = (0.0, 0.0)
-    line_heading: float = 0.0
+    line_point: tuple[float, float] = setting((0.0, 0.0), "a point of the line", Vector(2),
+                                              unit="m", episode=True)
+    line_heading: float = setting(0.0, "the line's direction (0: along +x)", FINITE,
+                                  unit="rad", episode=True)
 
-    reference: ClassVar[Reference] = line_reference.LINE
-    EPISODE_SETTINGS: ClassVar[tuple[str, ...]] = (
-        *TrackingTask.EPISODE_SETTINGS, "line_point", "line_heading")
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        self._set("line_heading", finite_number("line_heading", self.line_heading))
-        self._set("line_point", tuple(finite_vector("line_point", self.line_point, 2)))
+    @property
+    def geometry(self) -> Geometry:
+        return line_reference.LINE
 
     def new_geometry(self, rng: np.random.Generator, options: Mapping[str, Any]) -> np.ndarray:
         return line_reference.line_geometry(self.line_point, self.line_heading)
@@ -37,8 +34,8 @@ class LineTask(TrackingTask):
     def start_pose(self, geometry: np.ndarray, offset: float, heading: float) -> np.ndarray:
         return line_reference.line_start_pose(geometry, offset, heading)
 
-    def drawing(self, geometry: np.ndarray) -> dict[str, Any]:
-        return line_reference.line_drawing(geometry)
+    def shapes(self, geometry: np.ndarray) -> tuple:
+        return line_reference.line_shapes(geometry)
 
 
 OBSERVATION_NAMES: tuple[str, ...] = LineTask().observation_names()

@@ -5,15 +5,18 @@ from __future__ import annotations
 from diffdrive_gym.engine.docs import fill
 from diffdrive_gym.envs.env import DiffDriveEnv
 from diffdrive_gym.envs.vector_env import DiffDriveVectorEnv
+from diffdrive_gym.tasks.path.ids import ENV_IDS
 from diffdrive_gym.tasks.path.task import PathTask
 
 
 class DiffDrivePathEnv(DiffDriveEnv):
-    """The post's robot, asked to follow a smooth curved path at a set speed.
+    DOC_TEMPLATE = """The post's robot, asked to follow a smooth curved path at a set speed.
 
     The line task (``DiffDriveLineEnv``) with a path for the line: the same actions,
     motor mismatch, reward, terminations and arguments, with every error measured against
     the path and four more observations, its curvature at the robot and ahead.
+
+    {ids_table}
 
     ## Path
     Per episode a random curve from the env's RNG
@@ -43,6 +46,14 @@ class DiffDrivePathEnv(DiffDriveEnv):
 
     Truncated after 400 steps (20 s).
 
+    ## Info
+    {info_table}
+
+    ## Arguments
+    As the line env's, with the path's settings for the line's:
+
+    {settings_table}
+
     ## Version history
     - v1: the reward gains the action-rate penalty (``action_rate_weight``).
     - v0: the first path task.
@@ -51,7 +62,7 @@ class DiffDrivePathEnv(DiffDriveEnv):
     task_class = PathTask
 
 
-DiffDrivePathEnv.__doc__ = fill(DiffDrivePathEnv.__doc__, PathTask())
+DiffDrivePathEnv.__doc__ = fill(DiffDrivePathEnv.DOC_TEMPLATE, ENV_IDS, PathTask)
 
 
 class DiffDrivePathVectorEnv(DiffDriveVectorEnv):

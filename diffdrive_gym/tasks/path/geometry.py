@@ -3,7 +3,7 @@
 A path is a smooth planar curve sampled at uniform arc-length spacing ``ds`` (m): sample
 ``i`` lies at arc length ``s_i = i * ds`` and carries its position (x, y) (m), tangent
 heading (rad, unwrapped, i.e. continuous along the path, counter-clockwise from +x) and
-signed curvature (1/m, > 0 turning left). :class:`Path` holds those arrays;
+signed curvature (1/m, > 0 turning left). :class:`SampledPath` holds those arrays;
 :func:`pack` flattens one path into a float64 row so that the env keeps one row per robot
 in an ``(n_envs, row_length(capacity))`` array, and the kernels below read it through
 named offsets (``PATH_*``).
@@ -118,7 +118,7 @@ _SUBDIVISIONS = 8  # quadrature intervals per spline piece
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Path:
+class SampledPath:
     """A path sampled at uniform arc length.
 
     Attributes (arrays of shape (n,), read-only):
@@ -145,32 +145,32 @@ class Path:
         for name in ("x", "y", "heading", "curvature", "s"):
             value = np.array(getattr(self, name), dtype=np.float64)
             if value.ndim != 1 or not np.all(np.isfinite(value)):
-                raise ValueError(f"Path.{name} must be a finite 1-D array")
+                raise ValueError(f"SampledPath.{name} must be a finite 1-D array")
             value.flags.writeable = False
             arrays[name] = value
             object.__setattr__(self, name, value)
         n = len(arrays["x"])
         if any(len(a) != n for a in arrays.values()):
-            raise ValueError("Path arrays x, y, heading, curvature, s must have one length")
+            raise ValueError("SampledPath arrays x, y, heading, curvature, s must have one length")
         if n < (3 if self.closed else 2):
-            raise ValueError(f"a {'closed' if self.closed else 'open'} Path needs at least "
+            raise ValueError(f"a {'closed' if self.closed else 'open'} SampledPath needs at least "
                              f"{3 if self.closed else 2} samples, got {n}")
-        object.__setattr__(self, "ds", positive_number("Path.ds", self.ds))
-        object.__setattr__(self, "length", positive_number("Path.length", self.length))
+        object.__setattr__(self, "ds", positive_number("SampledPath.ds", self.ds))
+        object.__setattr__(self, "length", positive_number("SampledPath.length", self.length))
         object.__setattr__(self, "closed", bool(self.closed))
         # The kernels take sample i to lie at s = i * ds, and the length to match.
         uniform = np.arange(n) * self.ds
         if not np.allclose(arrays["s"], uniform, rtol=0.0, atol=1e-9 * (1.0 + uniform[-1])):
-            raise ValueError("Path.s must be i * ds for sample i (uniform arc length)")
+            raise ValueError("SampledPath.s must be i * ds for sample i (uniform arc length)")
         expected = (n if self.closed else n - 1) * self.ds
         if abs(self.length - expected) > 1e-9 * (1.0 + expected):
-            raise ValueError(f"Path.length must be {'n' if self.closed else '(n - 1)'} * ds "
+            raise ValueError(f"SampledPath.length must be {'n' if self.closed else '(n - 1)'} * ds "
                              f"= {expected!r}, got {self.length!r}")
 
     @classmethod
     def built(cls, x: np.ndarray, y: np.ndarray, heading: np.ndarray, curvature: np.ndarray,
-              s: np.ndarray, ds: float, length: float, closed: bool = False) -> Path:
-        """A Path from arrays this module computed itself (float64, finite, consistent by
+              s: np.ndarray, ds: float, length: float, closed: bool = False) -> SampledPath:
+        """A SampledPath from arrays this module computed itself (float64, finite, consistent by
         construction), without the checks of ``__init__`` (a random path per episode)."""
         path = object.__new__(cls)
         for name, value in (("x", x), ("y", y), ("heading", heading),
@@ -266,13 +266,13 @@ class _ArcLength:
 
 
 def path_from_waypoints(waypoints: np.ndarray, ds: float = DEFAULT_DS,
-                        closed: bool | None = None, min_length: float = 0.0) -> Path:
+                        closed: bool | None = None, min_length: float = 0.0) -> SampledPath:
     """The smooth curve through ``waypoints``, resampled every ``ds`` metres of arc length.
 
     Args:
         waypoints: (n, 2) m, n >= 2, finite, consecutive points distinct. The robot's
             path starts at waypoints[0].
-        ds: m, requested spacing; the actual one, ``Path.ds``, is the largest spacing
+        ds: m, requested spacing; the actual one, ``SampledPath.ds``, is the largest spacing
             <= ds that divides the length into whole segments.
         closed: None: closed if the last waypoint equals the first (then n >= 4). True:
             close the loop (appending the first point if needed). False: open.
@@ -328,14 +328,14 @@ def path_from_waypoints(waypoints: np.ndarray, ds: float = DEFAULT_DS,
         heading[:] = math.atan2(direction[1], direction[0])
         curvature[:] = 0.0
     if closed:
-        path = Path(xy[:-1, 0], xy[:-1, 1], heading[:-1], curvature[:-1],
+        path = SampledPath(xy[:-1, 0], xy[:-1, 1], heading[:-1], curvature[:-1],
                     targets[:-1], spacing, total, closed=True)
     else:
-        path = Path(xy[:, 0], xy[:, 1], heading, curvature, targets, spacing, total)
+        path = SampledPath(xy[:, 0], xy[:, 1], heading, curvature, targets, spacing, total)
     return extend_path(path, min_length) if not closed else path
 
 
-def extend_path(path: Path, min_length: float) -> Path:
+def extend_path(path: SampledPath, min_length: float) -> SampledPath:
     """``path`` itself if closed or at least ``min_length`` (m) long, else the path with
     samples appended straight along its last tangent (curvature 0, same ds) up to a length
     >= min_length."""
@@ -344,7 +344,7 @@ def extend_path(path: Path, min_length: float) -> Path:
     extra = math.ceil((min_length - path.length) / path.ds - 1e-9)
     steps = np.arange(1, extra + 1) * path.ds
     h = float(path.heading[-1])
-    return Path(
+    return SampledPath(
         np.concatenate([path.x, path.x[-1] + steps * math.cos(h)]),
         np.concatenate([path.y, path.y[-1] + steps * math.sin(h)]),
         np.concatenate([path.heading, np.full(extra, h)]),
@@ -358,7 +358,7 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
                 ds: float = DEFAULT_DS, max_sharpness: float = 0.1,
                 straight_length: tuple[float, float] = (0.0, 6.0),
                 arc_length: tuple[float, float] = (1.0, 8.0),
-                min_curvature_fraction: float = 0.3) -> Path:
+                min_curvature_fraction: float = 0.3) -> SampledPath:
     """A random curvature-continuous path from ``rng``, starting at the origin heading +x.
 
     The curvature profile k(s) is piecewise linear: a straight of length
@@ -397,7 +397,7 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
     n_segments = math.ceil(length / ds - 1e-9)
     x, y, heading, curvature = _integrate_curvature(knots_s, knots_k, 0.0, n_segments, ds)
     s = np.arange(n_segments + 1) * ds
-    return Path.built(x, y, heading, curvature, s, ds, n_segments * ds)
+    return SampledPath.built(x, y, heading, curvature, s, ds, n_segments * ds)
 
 
 def _integrate_curvature(knots_s, knots_k, heading0: float, n_segments: int, ds: float):
@@ -532,14 +532,14 @@ def capacity_for(length: float, ds: float = DEFAULT_DS) -> int:
     return math.ceil(length / _check_ds(ds)) + 2
 
 
-def pack(path: Path, capacity: int | None = None,
+def pack(path: SampledPath, capacity: int | None = None,
          window_ahead: float = DEFAULT_WINDOW_AHEAD,
          window_behind: float = DEFAULT_WINDOW_BEHIND) -> np.ndarray:
     """``path`` as one float64 row of length ``row_length(capacity)`` (capacity defaults to
     path.n). ``window_ahead`` / ``window_behind`` (m, rounded up to whole segments) bound
     the nearest-point search around the last match; see the module docstring."""
-    if not isinstance(path, Path):
-        raise ValueError(f"path must be a Path, got {type(path).__name__}")
+    if not isinstance(path, SampledPath):
+        raise ValueError(f"path must be a SampledPath, got {type(path).__name__}")
     capacity = path.n if capacity is None else capacity
     size = row_length(capacity)
     if path.n > capacity:
@@ -702,7 +702,7 @@ def path_errors(row, x, y, theta, start_index, out):
             tangent = h0 + k * sigma
     error = theta - tangent
     out[PATH_CROSS_TRACK] = cross
-    # wrapped to [-pi, pi) as envs.kernels.wrap_angle
+    # wrapped to [-pi, pi) as diffdrive_gym.engine.geometry.wrap_angle
     out[PATH_HEADING_ERROR] = error - 2.0 * math.pi * math.floor((error + math.pi)
                                                                  / (2.0 * math.pi))
     out[PATH_PROGRESS] = j * ds + sigma

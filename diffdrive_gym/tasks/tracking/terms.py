@@ -1,150 +1,193 @@
-"""The tracking tasks' terms (line and path): observation, reward and termination kernels.
+"""The tracking tasks' terms (line and path): their kernels and their declarations.
 
-Each is a ``@kernel`` term function ``term(s, p, settings, errors, memory, action,
-*params)`` (see :mod:`diffdrive_gym.engine.terms`); its docstring states its unit and is
-what the MDP tables print.
+Each kernel is a ``@kernel`` term function ``term(s, p, settings, quantities, memory,
+action, *params)`` (see :mod:`diffdrive_gym.engine.terms`); its docstring states its unit
+and is what the MDP tables print. Each declaration below names a kernel and the settings
+it reads (``Setting``: a field of every tracking task, with its check and doc), and the
+tuples at the end are the tracking tasks' observation, reward and termination terms, in
+order. A new term for the tracking tasks is a kernel, a declaration and its place in a
+tuple, all in this file.
 """
 
 from __future__ import annotations
 
 import math
 
-from diffdrive_gym.engine.slots import (
-    ACT_1,
-    ACT_2,
-    ERR_CROSS_TRACK,
-    ERR_HEADING,
-    ERR_SPEED,
-    MEM_INTEGRAL,
-    MEM_PREVIOUS_ACTION_1,
-    MEM_PREVIOUS_ACTION_2,
-    SET_V_REF,
+from diffdrive_gym.engine import robot_terms
+from diffdrive_gym.engine.settings import FRACTION, NONNEGATIVE, Number
+from diffdrive_gym.engine.terms import (
+    ObservationTerm,
+    RewardTerm,
+    Setting,
+    TerminationTerm,
+    relative_speed,
+    scaled,
+    unscaled,
+    wheel_rate,
 )
 from diffdrive_gym.simulation.codegen import kernel
-from diffdrive_gym.simulation.layout import P_R, P_W, S_I1, S_I2, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.simulation.layout import P_R, S_PHI1_DOT, S_PHI2_DOT
+from diffdrive_gym.tasks.tracking.quantities import (
+    MEM_CROSS_TRACK_INTEGRAL,
+    QTY_CROSS_TRACK_ERROR,
+    QTY_HEADING_ERROR,
+    QTY_SPEED,
+    SET_V_REF,
+)
 
-# Observation terms ---------------------------------------------------------------------
+INTEGRAL_LIMIT = 2.0
+"""m s, anti-windup bound of the env's cross-track integral."""
+CROSS_TRACK_SCALE = 0.5  # m
+CURRENT_SCALE = 100.0  # A
+YAW_RATE_SCALE = 1.0  # rad/s
+INTEGRAL_SCALE = 1.0  # m s
+TRACK_LENGTH = 0.05  # m, r_track = exp(-|e| / 0.05)
+APPROACH_LENGTH = 0.5  # m, r_approach = exp(-|e| / 0.5) when approach_weight > 0
+SPEED_WIDTH = 0.25  # of v_ref, r_speed = exp(-((v - v_ref) / (0.25 v_ref))^2)
+ACTION_RATE_SCALE = 0.1
+"""Per-step change of the action at which the action-rate penalty reaches 1 - 1/e."""
+
+# Observation kernels -------------------------------------------------------------------
+
 
 @kernel()
-def cross_track_error(s, p, settings, errors, memory, action, scale):
+def cross_track_error(s, p, settings, quantities, memory, action, scale):
     """Cross-track error e / scale (m / m), left of the reference > 0."""
-    return errors[ERR_CROSS_TRACK] / scale
+    return quantities[QTY_CROSS_TRACK_ERROR] / scale
 
 
 @kernel()
-def sin_heading_error(s, p, settings, errors, memory, action):
+def sin_heading_error(s, p, settings, quantities, memory, action):
     """sin(psi), psi = heading - reference heading (rad)."""
-    return math.sin(errors[ERR_HEADING])
+    return math.sin(quantities[QTY_HEADING_ERROR])
 
 
 @kernel()
-def cos_heading_error(s, p, settings, errors, memory, action):
+def cos_heading_error(s, p, settings, quantities, memory, action):
     """cos(psi)."""
-    return math.cos(errors[ERR_HEADING])
+    return math.cos(quantities[QTY_HEADING_ERROR])
 
 
 @kernel()
-def speed_error(s, p, settings, errors, memory, action):
+def speed_error(s, p, settings, quantities, memory, action):
     """(v - v_ref) / v_ref, v the forward speed of the wheel-base centre (m/s)."""
     v_ref = settings[SET_V_REF]
-    return (errors[ERR_SPEED] - v_ref) / v_ref
+    return (quantities[QTY_SPEED] - v_ref) / v_ref
 
 
 @kernel()
-def yaw_rate(s, p, settings, errors, memory, action, scale):
-    """theta' / scale (rad/s / rad/s), from the wheel rates: r (phi1' - phi2') / 2w."""
-    rate = p[P_R] / (2.0 * p[P_W]) * (s[S_PHI1_DOT] - s[S_PHI2_DOT])
-    return rate / scale
-
-
-@kernel()
-def wheel_rate_1(s, p, settings, errors, memory, action):
+def wheel_rate_1(s, p, settings, quantities, memory, action):
     """phi1' / (v_ref / r) (encoder of wheel 1)."""
     return s[S_PHI1_DOT] / (settings[SET_V_REF] / p[P_R])
 
 
 @kernel()
-def wheel_rate_2(s, p, settings, errors, memory, action):
+def wheel_rate_2(s, p, settings, quantities, memory, action):
     """phi2' / (v_ref / r) (encoder of wheel 2)."""
     return s[S_PHI2_DOT] / (settings[SET_V_REF] / p[P_R])
 
 
 @kernel()
-def current_1(s, p, settings, errors, memory, action, scale):
-    """i1 / scale (A / A), motor 1 current."""
-    return s[S_I1] / scale
-
-
-@kernel()
-def current_2(s, p, settings, errors, memory, action, scale):
-    """i2 / scale (A / A), motor 2 current."""
-    return s[S_I2] / scale
-
-
-@kernel()
-def previous_action_1(s, p, settings, errors, memory, action):
-    """The action applied to motor 1 in the last step, in [-1, 1]."""
-    return memory[MEM_PREVIOUS_ACTION_1]
-
-
-@kernel()
-def previous_action_2(s, p, settings, errors, memory, action):
-    """The action applied to motor 2 in the last step, in [-1, 1]."""
-    return memory[MEM_PREVIOUS_ACTION_2]
-
-
-@kernel()
-def cross_track_integral(s, p, settings, errors, memory, action, scale):
+def cross_track_integral(s, p, settings, quantities, memory, action, scale):
     """The env's integral of e dt / scale (m s / m s), anti-windup at +-integral_limit."""
-    return memory[MEM_INTEGRAL] / scale
+    return memory[MEM_CROSS_TRACK_INTEGRAL] / scale
 
 
-# Reward terms ----------------------------------------------------------------------------
+# Reward kernels --------------------------------------------------------------------------
+
 
 @kernel()
-def speed_gate(s, p, settings, errors, memory, action, width):
+def speed_gate(s, p, settings, quantities, memory, action, width):
     """exp(-((v - v_ref) / (width v_ref))^2): about 1 at v_ref, exp(-16) parked (width 0.25)."""
     v_ref = settings[SET_V_REF]
-    relative = (errors[ERR_SPEED] - v_ref) / (width * v_ref)
+    relative = (quantities[QTY_SPEED] - v_ref) / (width * v_ref)
     return math.exp(-relative * relative)
 
 
 @kernel()
-def track_reward(s, p, settings, errors, memory, action, length):
+def track_reward(s, p, settings, quantities, memory, action, length):
     """exp(-abs(e) / length), e the cross-track error (m), length m"""
-    return math.exp(-abs(errors[ERR_CROSS_TRACK]) / length)
+    return math.exp(-abs(quantities[QTY_CROSS_TRACK_ERROR]) / length)
 
 
 @kernel()
-def heading_reward(s, p, settings, errors, memory, action):
+def heading_reward(s, p, settings, quantities, memory, action):
     """(1 + cos psi) / 2, psi the heading error."""
-    return 0.5 * (1.0 + math.cos(errors[ERR_HEADING]))
+    return 0.5 * (1.0 + math.cos(quantities[QTY_HEADING_ERROR]))
+
+
+# Termination kernels ---------------------------------------------------------------------
 
 
 @kernel()
-def effort_penalty(s, p, settings, errors, memory, action):
-    """(a1^2 + a2^2) / 2, in [0, 1]: the electrical effort of the applied action."""
-    return 0.5 * (action[ACT_1] * action[ACT_1] + action[ACT_2] * action[ACT_2])
-
-
-@kernel()
-def action_rate_penalty(s, p, settings, errors, memory, action, scale):
-    """1 - exp(-rate / scale), rate = (abs(a1 - a1_prev) + abs(a2 - a2_prev)) / 2 per step,
-    in [0, 1): how much the commanded action changed."""
-    rate = 0.5 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
-                  + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
-    return 1.0 - math.exp(-rate / scale)
-
-
-# Termination terms ---------------------------------------------------------------------
-
-@kernel()
-def off_track(s, p, settings, errors, memory, action, limit):
+def off_track(s, p, settings, quantities, memory, action, limit):
     """abs(e) > limit (m)"""
-    return abs(errors[ERR_CROSS_TRACK]) > limit
+    return abs(quantities[QTY_CROSS_TRACK_ERROR]) > limit
 
 
 @kernel()
-def heading_off(s, p, settings, errors, memory, action, limit):
+def heading_off(s, p, settings, quantities, memory, action, limit):
     """abs(psi) > limit (rad)"""
-    return abs(errors[ERR_HEADING]) > limit
+    return abs(quantities[QTY_HEADING_ERROR]) > limit
+
+
+# Declarations ----------------------------------------------------------------------------
+
+OBSERVATION_TERMS = (
+    ObservationTerm("cross_track_error", cross_track_error, {"scale": CROSS_TRACK_SCALE},
+                    "e / 0.5 m", scaled),
+    ObservationTerm("sin_heading_error", sin_heading_error, {}, "sin psi"),
+    ObservationTerm("cos_heading_error", cos_heading_error, {}, "cos psi"),
+    ObservationTerm("speed_error", speed_error, {}, "(v - v_ref) / v_ref", relative_speed),
+    ObservationTerm("yaw_rate", robot_terms.yaw_rate, {"scale": YAW_RATE_SCALE},
+                    "theta' / 1 rad/s", scaled),
+    ObservationTerm("wheel_rate_1", wheel_rate_1, {}, "phi1' / (v_ref / r)", wheel_rate),
+    ObservationTerm("wheel_rate_2", wheel_rate_2, {}, "phi2' / (v_ref / r)", wheel_rate),
+    ObservationTerm("current_1", robot_terms.current_1, {"scale": CURRENT_SCALE},
+                    "i1 / 100 A", scaled),
+    ObservationTerm("current_2", robot_terms.current_2, {"scale": CURRENT_SCALE},
+                    "i2 / 100 A", scaled),
+    ObservationTerm("previous_action_1", robot_terms.previous_action_1, {}, "a1 (last step)",
+                    unscaled),
+    ObservationTerm("previous_action_2", robot_terms.previous_action_2, {}, "a2 (last step)",
+                    unscaled),
+    ObservationTerm("cross_track_integral", cross_track_integral, {"scale": INTEGRAL_SCALE},
+                    "int e dt / 1 m s, within +-2 m s", scaled),
+)
+"""The tracking tasks' observation, component by component."""
+
+REWARD_TERMS = (
+    RewardTerm("speed", speed_gate, 1.0, "gate", {"width": SPEED_WIDTH}),
+    RewardTerm("track", track_reward,
+               Setting(0.7, "weight of the tracking reward", NONNEGATIVE), "sum",
+               {"length": Setting(TRACK_LENGTH, "the tracking reward's length scale, "
+                                  "exp(-abs(e) / track_length)", unit="m")}),
+    RewardTerm("heading", heading_reward,
+               Setting(0.3, "weight of the heading reward", NONNEGATIVE), "sum"),
+    RewardTerm("approach", track_reward,
+               Setting(0.0, "weight of a second, wide tracking reward that still rises where "
+                       "a sharp track_length gives none (0: no such term)", NONNEGATIVE),
+               "sum", {"length": Setting(APPROACH_LENGTH, "the approach reward's length "
+                                         "scale, exp(-abs(e) / approach_length)", unit="m")},
+               optional=True),
+    RewardTerm("effort", robot_terms.effort_penalty,
+               Setting(0.1, "weight of the effort penalty", FRACTION), "penalty"),
+    RewardTerm("action_rate", robot_terms.action_rate_penalty,
+               Setting(0.0, "weight of the action-rate penalty (0: no such term)", FRACTION),
+               "penalty", {"scale": Setting(ACTION_RATE_SCALE, "the per-step action change "
+                                            "at which the action-rate penalty is 1 - 1/e")},
+               optional=True),
+)
+"""The tracking tasks' reward: speed gate * (track + heading [+ approach]) * (1 - effort)
+[* (1 - action rate)]."""
+
+TERMINATION_TERMS = (
+    TerminationTerm("cross_track_error", off_track,
+                    {"limit": Setting(2.0, "terminate beyond this abs(cross-track error)",
+                                      unit="m", field="max_cross_track")}),
+    TerminationTerm("heading_error", heading_off,
+                    {"limit": Setting(math.pi / 2, "terminate beyond this abs(heading "
+                                      "error)", Number(0.0, lo_open=True), unit="rad",
+                                      field="max_heading_error")}),
+)
+"""Reasons to end a tracking episode early, in order of precedence."""

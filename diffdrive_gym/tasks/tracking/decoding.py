@@ -1,0 +1,79 @@
+"""How agents read a tracking task's observation: :class:`TrackingMeasurement`, decoded
+term by term (each observation term's ``decode``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from diffdrive_gym.engine.terms import ObservationTerm, check_observation
+
+
+@dataclasses.dataclass(frozen=True)
+class TrackingMeasurement:
+    """A tracking task's observation decoded into SI units.
+
+    Attributes:
+        cross_track_error: m, left of the reference > 0.
+        heading_error: rad, in (-pi, pi].
+        speed: m/s, forward speed of the wheel-base centre.
+        yaw_rate: rad/s.
+        wheel_rates: (2,) rad/s, phi1', phi2'.
+        currents: (2,) A, i1, i2.
+        previous_action: (2,) the last applied action, in [-1, 1].
+        cross_track_integral: m s, the env's integral of the cross-track error.
+        values: every observation component decoded, by name (the task's terms).
+        curvature_preview: (distances m ahead of the foot point, curvatures 1/m) of the
+            reference, or None if the task observes no curvature (the line).
+    """
+
+    cross_track_error: float
+    heading_error: float
+    speed: float
+    yaw_rate: float
+    wheel_rates: np.ndarray
+    currents: np.ndarray
+    previous_action: np.ndarray
+    cross_track_integral: float
+    values: dict[str, float]
+    curvature_preview: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def tracking_decoder(terms: Sequence[ObservationTerm], v_ref: float, wheel_radius: float,
+                     preview: Sequence[tuple[str, float]] = ()
+                     ) -> Callable[[np.ndarray], TrackingMeasurement]:
+    """``decode(obs) -> TrackingMeasurement`` for a tracking task's observation terms;
+    ``preview``: (observation name, m ahead) of the curvature readings, if any."""
+    terms = tuple(terms)
+    index = {term.name: k for k, term in enumerate(terms)}
+    present = [(name, ahead) for name, ahead in preview if name in index]
+
+    def decode(obs: np.ndarray) -> TrackingMeasurement:
+        o = check_observation(obs, len(terms))
+        values = {}
+        for k, term in enumerate(terms):
+            if term.decode is not None:
+                values[term.name] = term.decode(o[k], term.params, v_ref, wheel_radius)
+        curvatures = None
+        if present:
+            distances, readings = zip(*((d, values[name]) for name, d in present), strict=True)
+            curvatures = (np.array(distances), np.array(readings))
+        return TrackingMeasurement(
+            cross_track_error=values["cross_track_error"],
+            heading_error=math.atan2(o[index["sin_heading_error"]],
+                                     o[index["cos_heading_error"]]),
+            speed=values["speed_error"],
+            yaw_rate=values["yaw_rate"],
+            wheel_rates=np.array([values["wheel_rate_1"], values["wheel_rate_2"]]),
+            currents=np.array([values["current_1"], values["current_2"]]),
+            previous_action=np.array([values["previous_action_1"],
+                                      values["previous_action_2"]]),
+            cross_track_integral=values["cross_track_integral"],
+            values=values,
+            curvature_preview=curvatures,
+        )
+
+    return decode
