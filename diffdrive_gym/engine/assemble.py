@@ -208,7 +208,7 @@ def term_settings_values(task: Task, index: TermSettingsIndex) -> np.ndarray:
 def _functions(task: Task) -> list[Callable]:
     cls = type(task)
     seen: dict[Callable, None] = {}
-    for function in (*task.geometry.helpers, task.geometry.measure,
+    for function in (*task.geometry.helpers, *cls.HELPERS, task.geometry.measure,
                      cls.DERIVE or step.nothing_derived,
                      cls.REMEMBER or step.nothing_remembered):
         seen.setdefault(function)

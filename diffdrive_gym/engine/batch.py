@@ -232,6 +232,8 @@ class RobotBatch:
         info["motor_constants"] = self.params[j, _K_SLICE].copy()
         info["termination_reason"] = self.status[j]
         if self.has_success:
+            # a plain bool, as Gymnasium-Robotics' (a vector env of single envs makes bool
+            # arrays of it, as the native one does)
             info["is_success"] = bool(self.status[j] in self._success_codes)
         terms = self.reward_terms[j]
         for k, key in enumerate(self._reward_keys):

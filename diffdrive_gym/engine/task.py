@@ -64,6 +64,23 @@ from diffdrive_gym.simulation.params import RobotParams
 from diffdrive_gym.validation import FrozenMapping, finite_vector
 
 NONE, NON_FINITE_NAME = "none", "non_finite_state"
+
+LOW_COST_ROBOT: dict[str, Any] = {
+    "observation_noise": {
+        "wheel_rates": 0.13,         # rad/s: 1 % of the 13.3 rad/s cruise rate (2 m/s / r),
+                                     # what a 1024-count encoder resolves over 50 ms
+        "currents": 1.0,             # A: about 1 % of a +-100 A hall-effect current sensor
+    },
+    "action_delay": (0, 1),          # control steps: a command may wait one 50 ms cycle
+    "param_ranges": {
+        "m_b": (40.0, 60.0),         # kg: +-20 % payload / battery
+        "Izz": (3.5, 6.5),           # kg m^2: +-30 %, where the payload sits
+        "d": (0.0, 0.1),             # m: centre of mass up to 10 cm ahead of the axle
+    },
+    "motor_constant_range": (0.9, 1.1),  # +-10 % motor spread (cheap motors, wear)
+}
+"""What a low-cost robot's own sensors, bus and build give, for any task (its
+``*Randomized`` ids add the noise of the task's own measured quantities)."""
 MAX_ACTION_DELAY = 100
 """Control steps: the longest action delay a task may be given (5 s at 0.05 s)."""
 
@@ -248,6 +265,8 @@ class Task:
     ROW_SETTINGS: ClassVar[tuple[str, ...]] = ()
     DERIVE: ClassVar[Callable | None] = None
     REMEMBER: ClassVar[Callable | None] = None
+    HELPERS: ClassVar[tuple[Callable, ...]] = ()
+    """Other ``@kernel`` functions the task's terms call."""
     OBSERVATION_TERMS: ClassVar[tuple[ObservationTerm, ...]] = ()
     REWARD_TERMS: ClassVar[tuple[RewardTerm, ...]] = ()
     TERMINATION_TERMS: ClassVar[tuple[TerminationTerm, ...]] = ()
@@ -367,7 +386,7 @@ class Task:
                  *(size for _, size in self.OBSERVATION_GROUPS[1:])]
         edges = [0, *itertools.accumulate(sizes)]
         return {key: slice(a, b) for (key, _), a, b in
-                zip(self.OBSERVATION_GROUPS, edges, edges[1:], strict=True)}
+                zip(self.OBSERVATION_GROUPS, edges[:-1], edges[1:], strict=True)}
 
     def _declared_rewards(self) -> tuple[RewardTerm, ...]:
         values = self.values()

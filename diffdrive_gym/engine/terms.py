@@ -303,3 +303,9 @@ def check_observation(obs: Any, n_observations: int) -> np.ndarray:
             f"got {obs!r}"
         )
     return array
+
+
+def wheel_rate_per_scale(value: float, params: Mapping[str, float], speed_scale: float,
+                         r: float) -> float:
+    """Decoder of ``phi' / (scale / r)`` with the term's own ``scale`` (m/s): phi' in rad/s."""
+    return value * (params["scale"] / r)

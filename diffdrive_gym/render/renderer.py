@@ -649,8 +649,10 @@ class Renderer:
         side = np.array([-screen[1], screen[0]])
         head = [tip, tip - 14 * screen + 7 * side, tip - 14 * screen - 7 * side]
         self._pygame.draw.polygon(frame, colour, head)
-        self._text(frame, f"{label} {distance:.1f} m", tuple(tip - 26 * screen), colour,
-                   anchor="center")
+        text = f"{label} {distance:.1f} m"
+        width, height = self._fonts["text"].size(text) if self._fonts else (0, 0)
+        extent = 0.5 * (abs(screen[0]) * width + abs(screen[1]) * height)  # half, along it
+        self._text(frame, text, tuple(tip - (20 + extent) * screen), colour, anchor="center")
 
 
 # --------------------------------------------------------------------------------- tiling

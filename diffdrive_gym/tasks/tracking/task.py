@@ -17,6 +17,7 @@ import numpy as np
 
 from diffdrive_gym.engine.settings import NONNEGATIVE, POSITIVE, setting
 from diffdrive_gym.engine.shapes import Reading
+from diffdrive_gym.engine.task import LOW_COST_ROBOT as ROBOT_LOW_COST
 from diffdrive_gym.engine.task import Task, UnknownSettingError, task_dataclass
 from diffdrive_gym.simulation.params import RobotParams
 from diffdrive_gym.tasks.tracking import quantities, terms
@@ -40,23 +41,16 @@ every step (the v0 PPO's limit cycle) loses 48 % of its reward, one whose comman
 by 0.01 per step 5 %."""
 
 LOW_COST_ROBOT: dict[str, Any] = {
+    **ROBOT_LOW_COST,
     "observation_noise": {
         "cross_track_error": 0.01,   # m: a camera or line sensor resolves about 1 cm
         "heading_error": 0.0087,     # rad: 0.5 degree, a filtered IMU / compass heading
-        "wheel_rates": 0.13,         # rad/s: 1 % of the 13.3 rad/s cruise rate (v_ref / r),
-                                     # what a 1024-count encoder resolves over 50 ms
-        "currents": 1.0,             # A: about 1 % of a +-100 A hall-effect current sensor
+        **ROBOT_LOW_COST["observation_noise"],
     },
-    "action_delay": (0, 1),          # control steps: a command may wait one 50 ms cycle
-    "param_ranges": {
-        "m_b": (40.0, 60.0),         # kg: +-20 % payload / battery
-        "Izz": (3.5, 6.5),           # kg m^2: +-30 %, where the payload sits
-        "d": (0.0, 0.1),             # m: centre of mass up to 10 cm ahead of the axle
-    },
-    "motor_constant_range": (0.9, 1.1),  # +-10 % motor spread (cheap motors, wear)
 }
 """The tracking ``*Randomized-v1`` settings: what a low-cost robot's sensors, bus and
-build give."""
+build give (``engine.task.LOW_COST_ROBOT``), and a camera's cross-track and an IMU's
+heading noise."""
 
 NOISE_QUANTITIES = ("cross_track_error", "heading_error", "wheel_rates", "currents")
 """What a tracking robot measures, as ``observation_noise`` names it."""
