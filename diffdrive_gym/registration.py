@@ -15,7 +15,7 @@ from diffdrive_gym.engine.task import EnvId
 
 ENV_ID = "DiffDriveLine-v0"
 
-TASKS: tuple[str, ...] = ("line", "path")
+TASKS: tuple[str, ...] = ("line", "path", "parking")
 """The task packages whose ``ids.ENV_IDS`` are registered, in order."""
 
 
