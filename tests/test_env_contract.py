@@ -389,6 +389,15 @@ BAD_KWARGS = {
     "start_offset_too_big": ({"start_offset": 2.5}, "start_offset"),
     "max_cross_track_zero": ({"max_cross_track": 0.0}, "max_cross_track"),
     "start_heading_too_big": ({"start_heading": 2.0}, "start_heading"),
+    # issue 18's fuzz gaps: each a ValueError naming the field and its allowed range
+    "extra_observations_none": ({"extra_observations": None}, "extra_observations"),
+    "extra_rewards_number": ({"extra_rewards": 3}, "extra_rewards"),
+    "extra_terminations_none": ({"extra_terminations": None}, "extra_terminations"),
+    "extra_rewards_string": ({"extra_rewards": "track"}, "extra_rewards"),
+    "control_dt_huge": ({"control_dt": 1e4}, r"control_dt must be in \(0, 1\]"),
+    "v_max_huge": ({"v_max": 1e308}, r"v_max must be in \(0, 1000\]"),
+    "action_delay_huge": ({"action_delay": 10**30}, r"action_delay must be an integer in \[0, 1"),
+    "action_delay_range_huge": ({"action_delay": (0, 10**30)}, r"action_delay"),
 }
 
 
@@ -401,6 +410,22 @@ def test_bad_constructor_arguments_raise(kwargs: dict, field: str) -> None:
         DiffDriveLineVectorEnv(2, **kwargs)
     with pytest.raises(ValueError, match=field):
         gym.make(ENV_ID, **kwargs)
+
+
+BAD_SEEDS = {"float": 1.5, "string": "3", "negative": -1, "bool": True,
+             "float_in_list": [0, 1.5], "string_in_list": ["3", 4]}
+
+
+@pytest.mark.parametrize("seed", BAD_SEEDS.values(), ids=BAD_SEEDS.keys())
+def test_bad_seeds_raise_the_same_value_error_in_the_single_and_the_vector_env(seed) -> None:
+    """The vector env once read 1.5 as 1 and "3" as 3 where the single env refused them."""
+    venv = DiffDriveLineVectorEnv(2)
+    with pytest.raises(ValueError, match=r"seed(\[\d\])? must be None or an integer >= 0"):
+        venv.reset(seed=seed)
+    if not isinstance(seed, list):
+        with pytest.raises(ValueError, match="seed must be None or an integer >= 0"):
+            gym.make(ENV_ID).reset(seed=seed)
+    assert np.array_equal(venv.reset(seed=np.int64(3))[0], venv.reset(seed=3)[0])
 
 
 @pytest.mark.parametrize("kwargs, field", [

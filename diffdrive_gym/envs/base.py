@@ -72,8 +72,9 @@ class TaskEnvMixin:
 
     Every setting in ``task.EPISODE_SETTINGS`` is an attribute (``env.motor_constant_range
     = (0.9, 1.1)``, or Gymnasium's ``set_attr`` / ``set_wrapper_attr``, SB3's
-    ``set_attr``); it applies from the next episode on (limits, speeds and weights from
-    the next step).
+    ``set_attr``), those of ``task_class`` as properties, more of a given task (one with
+    added terms) through ``__getattr__`` / ``__setattr__``; it applies from the next
+    episode on (limits, speeds and weights from the next step).
     """
 
     task_class: ClassVar[type[Task] | None] = None
@@ -96,6 +97,22 @@ class TaskEnvMixin:
                     lambda self, name=name: getattr(self.batch.task, name),
                     lambda self, value, name=name: self.set_task(**{name: value}),
                     doc=f"The task's ``{name}`` (settable between episodes)."))
+
+    def __getattr__(self, name: str) -> Any:
+        """A setting of the env's task that may change between episodes, also for a task
+        with more settings than ``task_class`` (e.g. a term added to it)."""
+        batch = self.__dict__.get("batch")
+        if batch is not None and name in batch.task.EPISODE_SETTINGS:
+            return getattr(batch.task, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        batch = self.__dict__.get("batch")
+        if batch is not None and name in batch.task.EPISODE_SETTINGS \
+                and not isinstance(getattr(type(self), name, None), property):
+            self.set_task(**{name: value})
+            return
+        super().__setattr__(name, value)
 
     @classmethod
     def constructor_keywords(cls) -> tuple[str, ...]:
