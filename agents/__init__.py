@@ -16,7 +16,9 @@ the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also tak
 ``gains``, "lqr" ``weights``, ``integral_band`` and ``curvature_lead``, "pure_pursuit"
 ``gains``, "ppo" ``model_path`` and ``stats_path``. Every agent works on the line task
 (``DiffDriveLine-v0``) and the path task (``DiffDrivePath-v0``); "ppo" picks the shipped
-policy of the env's task. "rllib" takes ``checkpoint`` (an RLlib checkpoint; needs Ray,
+policy of the env's task. An agent reads its task's decoding (``task.decoder``): one
+that follows a reference refuses a task whose observation decodes to something else
+(the parking task) with a ValueError. "rllib" takes ``checkpoint`` (an RLlib checkpoint; needs Ray,
 the ``rllib`` extra). Importing this package never imports torch or ray: "ppo" and
 "rllib" are imported on demand.
 """

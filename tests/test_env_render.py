@@ -66,7 +66,8 @@ def test_a_reset_starts_the_picture_afresh() -> None:
     np.testing.assert_array_equal(env.render(), first)  # no trail left from before
 
 
-@pytest.mark.parametrize("env_id", ["DiffDriveLine-v1", "DiffDrivePath-v1"])
+@pytest.mark.parametrize("env_id", ["DiffDriveLine-v1", "DiffDrivePath-v1",
+                                    "DiffDriveParking-v0"])
 def test_gymnasium_checker_passes_with_rendering(env_id: str) -> None:
     env = gym.make(env_id, render_mode="rgb_array").unwrapped  # with a spec
     with warnings.catch_warnings():

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -355,7 +356,9 @@ def test_gymnasium_flatten_observation_and_vector_wrappers() -> None:
     env = FlattenObservation(gym.make(ENV_ID))
     obs, _ = env.reset(seed=0)
     assert obs.shape == (20,) and obs in env.observation_space
-    check_env(FlattenObservation(DiffDriveParkingEnv()), skip_render_check=True)
+    with warnings.catch_warnings():  # Gymnasium notes that a wrapped env is checked
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped")
+        check_env(FlattenObservation(DiffDriveParkingEnv()), skip_render_check=True)
     venv = RecordEpisodeStatistics(gym.make_vec(ENV_ID, 2, max_episode_steps=5))
     venv.reset(seed=0)
     for _ in range(5):
@@ -418,9 +421,37 @@ def test_the_goal_is_drawn_where_it_is() -> None:
     assert 0 < far.sum() < 600 and np.nonzero(far)[1].min() > 400  # a pointer at the edge
 
 
-@pytest.mark.parametrize("name", ["open_loop", "pid", "lqr", "pure_pursuit"])
+@pytest.mark.parametrize("name", ["open_loop", "pid", "lqr", "pure_pursuit", "ppo"])
 def test_agents_that_cannot_park_say_so(name: str) -> None:
     from agents import make_agent
 
     with pytest.raises(ValueError, match="cannot run ParkingTask"):
         make_agent(name, env=gym.make(ENV_ID))
+
+
+def test_make_and_make_vec_from_a_clean_process() -> None:
+    from test_env_contract import run_clean
+
+    out = run_clean("""
+        import json
+        import numpy as np
+        import gymnasium as gym
+        env = gym.make("diffdrive_gym:DiffDriveParking-v0")
+        venv = gym.make_vec("diffdrive_gym:DiffDriveParking-v0", num_envs=4)
+        env.reset(seed=0)
+        venv.reset(seed=0)
+        steps = 0
+        while True:
+            steps += 1
+            *_, terminated, truncated, _ = env.step(np.full(2, 0.3, np.float32))
+            if terminated or truncated:
+                break
+        for _ in range(399):
+            venv.step(np.full((4, 2), 0.3, np.float32))
+        *_, vterm, vtrunc, _ = venv.step(np.full((4, 2), 0.3, np.float32))
+        print(json.dumps({"single": type(env.unwrapped).__name__, "steps": steps,
+                          "truncated": bool(truncated), "vector": type(venv).__name__,
+                          "vector_truncated": vtrunc.tolist()}))
+    """)
+    assert out == {"single": "DiffDriveParkingEnv", "steps": 400, "truncated": True,
+                   "vector": "DiffDriveParkingVectorEnv", "vector_truncated": [True] * 4}

@@ -53,6 +53,7 @@ from diffdrive_gym.engine.settings import (
     setting,
     spec_of,
 )
+from diffdrive_gym.engine.shapes import Reading
 from diffdrive_gym.engine.terms import (
     OBSERVATION_BOUND,
     ObservationTerm,
@@ -501,8 +502,9 @@ class Task:
         """What to draw for the reference or goal (``diffdrive_gym.render.shapes``)."""
         return ()
 
-    def readout(self, quantities: np.ndarray) -> list[tuple[str, float, str, str]]:
-        """The frame's readout rows: (label, value, format spec, unit)."""
+    def readout(self, quantities: np.ndarray) -> list[Reading]:
+        """The frame's readout rows (label, value, format spec, unit) from the true
+        quantities row."""
         return []
 
     def decoder(self, params: RobotParams) -> Callable[[np.ndarray], Any]:
