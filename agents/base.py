@@ -114,6 +114,7 @@ class EnvSettings:
 
     @property
     def observation_names(self) -> tuple[str, ...]:
+        """The env's observation components, in order."""
         return tuple(self.observation_index)
 
     @property
@@ -166,6 +167,7 @@ class Integrator:
         self.reset()
 
     def reset(self) -> None:
+        """Zero the integral; the next :meth:`update` only starts integrating."""
         self.value = 0.0
         self._started = False
 
@@ -224,6 +226,7 @@ class Agent(abc.ABC):
 
     @property
     def n_observations(self) -> int:
+        """The length of the observation the agent takes (the env's observation names)."""
         return len(self.settings.observation_names)
 
     @abc.abstractmethod

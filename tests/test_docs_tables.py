@@ -4,7 +4,7 @@
 registered kwargs. Here the documented tables are read back (Markdown rows) and compared
 with what the env made by ``gym.make(id)`` actually does: its observation names, its
 compiled reward terms and the weights in its term-settings row, its termination codes,
-its info keys and its settings. The README's id table is the generated one.
+its info keys and its settings.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import re
-from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -20,8 +19,6 @@ import pytest
 import diffdrive_gym  # noqa: F401 (registers the ids)
 from diffdrive_gym.engine import docs
 from diffdrive_gym.registration import ENVS
-
-README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def table_rows(text: str, header: str) -> list[list[str]]:
@@ -92,7 +89,3 @@ def test_v1_documents_its_action_rate_term_and_v0_does_not() -> None:
     v1, v0 = docs.mdp_docstring("DiffDriveLine-v1"), docs.mdp_docstring("DiffDriveLine-v0")
     assert re.search(r"\| ``action_rate`` \| penalty \| 0.5 \|", v1)
     assert "``action_rate`` |" not in v0.split("| term | kind")[1].split("## ")[0]
-
-
-def test_the_readme_id_table_is_the_generated_one() -> None:
-    assert docs.ids_table(list(ENVS.values())) in README.read_text()

@@ -12,7 +12,7 @@ step (:mod:`diffdrive_gym.engine.step`) calls, from the task's declarations:
 - ``task_quantity_noise``: one line per measured quantity, in declaration order.
 
 The terms' own settings and the reward weights are not baked into the source: they are
-read from one float64 row ``term_settings`` (:attr:`TaskKernels.term_settings_index`)
+read from one float64 row ``term_settings`` (``TaskKernels.term_settings_index``)
 through named constants (``TS_OBS_<TERM>_<PARAM>``, ``TS_REWARD_...``, ``TS_DONE_...``,
 ``W_<REWARD TERM>``), so changing a weight or a limit between episodes needs no
 recompilation. Observation and reward-term slots are named ``OBS_<TERM>`` and

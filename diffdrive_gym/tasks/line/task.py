@@ -17,12 +17,14 @@ from diffdrive_gym.tasks.tracking.task import TrackingTask
 @task_dataclass
 class LineTask(TrackingTask):
     """Follow the straight line through ``line_point`` (m) along ``line_heading`` (rad,
-    0 = +x), driving in its direction; see :class:`TrackingTask` for the rest."""
+    0 = +x), driving in its direction; see
+    :class:`~diffdrive_gym.tasks.tracking.task.TrackingTask` for the rest."""
 
-    line_point: tuple[float, float] = setting((0.0, 0.0), "a point of the line", Vector(2),
-                                              unit="m", episode=True)
-    line_heading: float = setting(0.0, "the line's direction (0: along +x)", FINITE,
-                                  unit="rad", episode=True)
+    line_point: tuple[float, float] = setting(
+        (0.0, 0.0), "a point of the line (the start's projection onto it)", Vector(2),
+        unit="m", episode=True)
+    line_heading: float = setting(0.0, "the line's direction (0: along +x), driven forwards",
+                                  FINITE, unit="rad", episode=True)
 
     @property
     def geometry(self) -> Geometry:

@@ -1,9 +1,10 @@
 """The path-following task: a smooth curved path instead of the line.
 
-Everything but the reference is the line task's (:class:`~diffdrive_gym.tasks.tracking.task.
-TrackingTask`): the same motor mismatch, start spread, reward and terminations, measured
-against the path (:mod:`diffdrive_gym.tasks.path.geometry`), plus a preview of the path's
-curvature so a memoryless policy can steer into a turn before it reaches it.
+Everything but the reference is the line task's
+(:class:`~diffdrive_gym.tasks.tracking.task.TrackingTask`): the same motor mismatch, start
+spread, reward and terminations, measured against the path
+(:mod:`diffdrive_gym.tasks.path.geometry`), plus a preview of the path's curvature so a
+memoryless policy can steer into a turn before it reaches it.
 """
 
 from __future__ import annotations
@@ -109,7 +110,8 @@ CURVATURE_TERMS = tuple(
 
 @task_dataclass
 class PathTask(TrackingTask):
-    """Follow a smooth curved path at ``v_ref``; see :class:`TrackingTask` for the rest.
+    """Follow a smooth curved path at ``v_ref``; see
+    :class:`~diffdrive_gym.tasks.tracking.task.TrackingTask` for the rest.
 
     Reset option ``"path"``: (n, 2) waypoints (n >= 2, finite, consecutive points
     distinct). The robot follows the C2 cubic spline through them (chord-length
