@@ -144,7 +144,8 @@ def curvature_ahead(m: TrackingMeasurement, distance: float) -> float | None:
 
 def decode(obs: Any, settings: EnvSettings) -> Any:
     """The observation in SI units, as the env's task decodes it (``task.decoder``: a
-    :class:`TrackingMeasurement` for the line and path tasks)."""
+    :class:`~diffdrive_gym.tasks.tracking.decoding.TrackingMeasurement` for the line and
+    path tasks)."""
     return settings.decoder(obs)
 
 

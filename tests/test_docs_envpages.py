@@ -100,9 +100,16 @@ def test_page_tables_equal_the_registered_env(pages, env_id):
     assert f"`{inner.action_space}`" in section(page, "Action space")
     observation = section(page, "Observation space")
     assert f"`{inner.observation_space}`" in observation
-    rows = table(observation, "index")
     terms = task.observation_terms()
-    assert [int(r[0]) for r in rows] == list(range(inner.observation_space.shape[0]))
+    space = inner.observation_space
+    if isinstance(space, gym.spaces.Dict):  # a goal env: one table with a key column
+        rows = table(observation, "key")
+        assert [(unquote(r[0]), int(r[1])) for r in rows] == [
+            (key, k) for key in task.observation_groups() for k in range(space[key].shape[0])]
+        rows = [r[1:] for r in rows]
+    else:
+        rows = table(observation, "index")
+        assert [int(r[0]) for r in rows] == list(range(space.shape[0]))
     assert [unquote(r[1]) for r in rows] == list(inner.observation_names)
     assert [r[2] for r in rows] == [term.unit for term in terms]
 

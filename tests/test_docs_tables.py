@@ -57,7 +57,7 @@ def test_each_ids_documented_tables_are_its_envs_definitions(env_id: str) -> Non
             assert float(weight) == pytest.approx(row[index.index(f"W_{name(term).upper()}")],
                                                   rel=1e-5), term
     low, high = docs.reward_range(inner.task)
-    assert f"reward in [{low:g}, {high:g}]" in text
+    assert f"in [{low:g}, {high:g}] (" in text
 
     reasons = table_rows(text, "| code | reason |")
     assert tuple(name(row[1]) for row in reasons) == inner.termination_reasons

@@ -151,7 +151,7 @@ def test_the_reward_is_negative_until_parked_and_documented_so() -> None:
     env = gym.make(ENV_ID)
     rewards = [out[1] for out in random_episode(env, seed=3, steps=60)]
     assert max(rewards) < 0.0 and min(rewards) >= -1.4
-    assert "reward in [-1.4, 10]" in DiffDriveParkingEnv.__doc__
+    assert "in [-1.4, 10] (negative where" in DiffDriveParkingEnv.__doc__
 
 
 # ------------------------------------------------------------------ goal-env API

@@ -54,13 +54,16 @@ def reward_range(task: Task) -> tuple[float, float]:
     return lo, hi + sum(t.weight for t in terms if t.kind == "bonus")
 
 
-def reward_table(task: Task) -> str:
-    """A Markdown table of the reward terms: name, kind, weight and what the value is,
-    after a line stating the reward's range."""
+def reward_range_text(task: Task) -> str:
+    """The reward's range as the docs say it, e.g. "in [0, 1] (never negative)"."""
     lo, hi = reward_range(task)
-    sign = "never negative" if lo >= 0 else "negative where the cost terms outweigh"
-    rows = [f"reward in [{lo:g}, {hi:g}] ({sign}):", "",
-            "| term | kind | weight | value in [0, 1] |", "|---|---|---|---|"]
+    sign = "never negative" if lo >= 0 else "negative where the costs outweigh the rest"
+    return f"in [{lo:g}, {hi:g}] ({sign})"
+
+
+def reward_table(task: Task) -> str:
+    """A Markdown table of the reward terms: name, kind, weight and what the value is."""
+    rows = ["| term | kind | weight | value in [0, 1] |", "|---|---|---|---|"]
     for term in task.reward_terms():
         if term.kind == "bonus":
             what = f"1 in the step ``{term.on}`` ends the episode, else 0"
@@ -138,6 +141,7 @@ def _task_of(entry: EnvId) -> Task:
 
 
 TABLES: dict[str, Callable[[Task], str]] = {
+    "reward_range": reward_range_text,
     "observation_table": observation_table, "reward_table": reward_table,
     "termination_table": termination_table, "info_table": info_table,
     "settings_table": settings_table,
@@ -156,11 +160,15 @@ def _ids_header(entries: Sequence[EnvId]) -> str:
     return ", ".join(f"``{entry.id}``" for entry in entries) + ":"
 
 
-def fill(docstring: str, entries: Sequence[EnvId], task_class: type[Task]) -> str:
-    """``docstring`` with each ``{..._table}`` placeholder written for every id in
-    ``entries`` (the ids of the env class, their tasks made from ``task_class`` and each
-    id's kwargs); ids with equal tables share one, headed by their names."""
+def fill(docstring: str, entries: Sequence[EnvId], task_class: type[Task],
+         omit: Sequence[str] = ()) -> str:
+    """``docstring`` with each ``{..._table}`` (and ``{reward_range}``, ``{ids_table}``)
+    placeholder written for every id in ``entries`` (the ids of the env class, their
+    tasks made from ``task_class`` and each id's kwargs); ids with equal tables share one,
+    headed by their names. Placeholders named in ``omit`` are left out."""
     tasks = [task_class(**entry.kwargs) for entry in entries]
+    for name in omit:
+        docstring = docstring.replace("{" + name + "}", "")
     docstring = docstring.replace("{ids_table}", ids_table(entries).replace("\n", "\n    "))
     if len(entries) > 1:  # one settings table, a column of values per id
         table = settings_table(tasks[0], {e.id: t for e, t in zip(entries, tasks, strict=True)})
@@ -172,17 +180,21 @@ def fill(docstring: str, entries: Sequence[EnvId], task_class: type[Task]) -> st
         groups: dict[str, list[EnvId]] = {}
         for entry, task in zip(entries, tasks, strict=True):
             groups.setdefault(table(task), []).append(entry)
-        if len(groups) == 1 and len(entries) <= 1:
+        if len(groups) == 1 and (len(entries) <= 1 or name == "reward_range"):
             text = next(iter(groups))
+        elif name == "reward_range":
+            text = "; ".join(f"{body} for {', '.join(f'``{e.id}``' for e in ids)}"
+                             for body, ids in groups.items())
         else:
             text = "\n\n".join(f"{_ids_header(ids)}\n\n{body}" for body, ids in groups.items())
         docstring = docstring.replace(placeholder, text.replace("\n", "\n    "))
     return docstring
 
 
-def mdp_docstring(env_id: str) -> str:
+def mdp_docstring(env_id: str, omit: Sequence[str] = ()) -> str:
     """The MDP docstring of one registered id: its env class's template with every table
-    written for that id alone."""
+    written for that id alone (placeholders in ``omit`` left out, e.g. ``settings_table``
+    for a page that writes its own)."""
     from diffdrive_gym.registration import ENVS
 
     if env_id not in ENVS:
@@ -190,7 +202,7 @@ def mdp_docstring(env_id: str) -> str:
     entry = ENVS[env_id]
     module, stem = entry.env.split(":")
     env_class = getattr(importlib.import_module(module), f"{stem}Env")
-    return fill(env_class.DOC_TEMPLATE, [entry], env_class.task_class)
+    return fill(env_class.DOC_TEMPLATE, [entry], env_class.task_class, omit)
 
 
 def ids_table(entries: Sequence[EnvId]) -> str:
@@ -201,5 +213,5 @@ def ids_table(entries: Sequence[EnvId]) -> str:
 
 
 __all__ = ["TABLES", "fill", "id_tables", "ids_table", "info_table", "mdp_docstring",
-           "observation_table", "reward_range", "reward_table", "settings_table",
-           "spec_of", "termination_table"]
+           "observation_table", "reward_range", "reward_range_text", "reward_table",
+           "settings_table", "spec_of", "termination_table"]

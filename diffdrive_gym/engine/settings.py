@@ -56,7 +56,8 @@ class SettingSpec:
 def setting(default: Any, doc: str, check: Callable[[str, Any], Any], *, unit: str = "",
             episode: bool = False) -> Any:
     """A dataclass field that is a task setting (see the module docstring). Mutable
-    defaults (dicts) become an immutable :class:`FrozenMapping`."""
+    defaults (dicts) become an immutable
+    :class:`~diffdrive_gym.validation.FrozenMapping`."""
     spec = SettingSpec(doc, check, unit, episode)
     if isinstance(default, Mapping):
         frozen = FrozenMapping(default)

@@ -1,7 +1,7 @@
 """What a task asks the renderer to draw: plain shapes in world coordinates (m, rad).
 
 A task's ``shapes(geometry)`` returns a tuple of these for its reference or goal; the
-renderer (:mod:`diffdrive_gym.render`) draws each kind and knows no task.
+renderer (:mod:`diffdrive_gym.render.renderer`) draws each kind and knows no task.
 """
 
 from __future__ import annotations

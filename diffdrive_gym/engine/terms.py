@@ -30,7 +30,7 @@ observations see it updated.
 A term's weight and parameters are numbers, or :class:`Setting` declarations: the task
 that lists the term then has that setting as a field (``<term>_weight``,
 ``<term>_<param>`` unless named otherwise), with its check, doc and episode flag, and
-binds the number when it builds its terms (:meth:`bind`); :class:`TaskValue` reads an
+binds the number when it builds its terms (:meth:`Term.bind`); :class:`TaskValue` reads an
 existing task setting instead. So a new term, with its settings, is one declaration.
 
 The names, units and decoders of the terms are the single definition behind the
@@ -110,7 +110,7 @@ def _check_term(term: Any) -> None:
     object.__setattr__(term, "params", TermParams(params))
 
 
-class _Term:
+class Term:
     """What the three kinds of term share: declared settings and binding them."""
 
     name: str
@@ -158,7 +158,7 @@ class _Term:
 
 
 @dataclasses.dataclass(frozen=True)
-class ObservationTerm(_Term):
+class ObservationTerm(Term):
     """One observation component.
 
     Attributes:
@@ -185,7 +185,7 @@ class ObservationTerm(_Term):
 
 
 @dataclasses.dataclass(frozen=True)
-class RewardTerm(_Term):
+class RewardTerm(Term):
     """One factor or summand of the reward (see the module docstring).
 
     Attributes:
@@ -247,7 +247,7 @@ WEIGHT_CHECKS = {"sum": NONNEGATIVE, "penalty": FRACTION, "cost": NONNEGATIVE,
 
 
 @dataclasses.dataclass(frozen=True)
-class TerminationTerm(_Term):
+class TerminationTerm(Term):
     """One reason to end an episode: the function returns True to terminate.
 
     Attributes:

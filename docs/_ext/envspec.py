@@ -11,10 +11,12 @@ when the package changes):
 - the task: ``RESET_OPTIONS``, ``EPISODE_SETTINGS``, its dataclass fields (the settings,
   their values) and ``reward_terms()`` (kind, weight, params);
 - :mod:`diffdrive_gym.engine.docs`: ``observation_table``, ``reward_table`` and
-  ``termination_table`` of the task (the package's own table generator);
-- the env class's docstring, split at its ``## `` headings (the prose of each section),
-  and the ``Args:`` / ``Attributes:`` sections of the env and task classes (the
-  settings' one-line docs).
+  ``termination_table`` of the task (the package's own table generator), and
+  ``mdp_docstring(id)``: the env class's docstring written for that id, split at its
+  ``## `` headings (the prose of each section);
+- the settings' specs (``diffdrive_gym.engine.settings.spec_of``: each task setting's
+  one-line doc, unit and allowed values), then the ``Args:`` / ``Attributes:`` sections
+  of the env and task classes for the other arguments.
 
 The result is plain data (:class:`EnvSpec`); :mod:`envpages` turns it into Markdown.
 """
@@ -30,8 +32,12 @@ import gymnasium as gym
 
 import diffdrive_gym
 from diffdrive_gym.engine import docs as tables
+from diffdrive_gym.engine.settings import spec_of
 
 PACKAGE = "diffdrive_gym"
+OMITTED = ("settings_table", "ids_table")
+"""Placeholders of the env docstring the pages write themselves (their arguments table,
+their header)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,11 +149,15 @@ def reward_formula(task: Any) -> str:
     gates = [named(t) for t in terms if t.kind == "gate"]
     summands = [f"{t.weight:g} {named(t)}" for t in terms if t.kind == "sum"]
     penalties = [f"(1 - {t.weight:g} {named(t)})" for t in terms if t.kind == "penalty"]
-    unknown = sorted({t.kind for t in terms} - {"gate", "sum", "penalty"})
+    costs = [f" - {t.weight:g} {named(t)}" for t in terms if t.kind == "cost"]
+    bonuses = [f" + {t.weight:g} {named(t)}[{t.on}]" for t in terms if t.kind == "bonus"]
+    unknown = sorted({t.kind for t in terms} - {"gate", "sum", "penalty", "cost", "bonus"})
     if unknown:
         raise ValueError(f"reward kinds {unknown} have no formula in docs/_ext/envspec.py")
-    parts = [*gates, f"({' + '.join(summands)})" if summands else "1", *penalties]
-    return "reward = " + " * ".join(parts)
+    product = [*gates, f"({' + '.join(summands)})" if summands else "1", *penalties]
+    if not (gates or summands or penalties) and (costs or bonuses):
+        return "reward =" + "".join(costs + bonuses)
+    return "reward = " + " * ".join(product) + "".join(costs + bonuses)
 
 
 def env_spec(env_id: str) -> EnvSpec:
@@ -163,6 +173,11 @@ def env_spec(env_id: str) -> EnvSpec:
         signature = inspect.signature(env_cls.__init__).parameters
         docs = field_docs(env_cls, *(c for c in env_cls.__mro__ if c is not env_cls),
                           *task_cls.__mro__)
+        for field in dataclasses.fields(task_cls):  # a setting's doc, declared with it
+            setting_spec = spec_of(field)
+            if setting_spec is not None:
+                unit = f" ({setting_spec.unit})" if setting_spec.unit else ""
+                docs[field.name] = f"{setting_spec.doc}{unit}; {setting_spec.allowed}"
         settings = []
         fields = {field.name for field in dataclasses.fields(task_cls)}
         for name in env_cls.constructor_keywords():
@@ -183,7 +198,7 @@ def env_spec(env_id: str) -> EnvSpec:
             registration_kwargs=dict(spec.kwargs),
             action_space=str(inner.action_space),
             observation_space=str(inner.observation_space),
-            sections=docstring_sections(env_cls.__doc__),
+            sections=docstring_sections(tables.mdp_docstring(env_id, omit=OMITTED)),
             observation_table=tables.observation_table(task),
             reward_table=tables.reward_table(task),
             termination_table=tables.termination_table(task),

@@ -32,7 +32,8 @@ class DiffDriveLineEnv(DiffDriveEnv):
     {observation_table}
 
     ## Reward
-    reward = prod(gates) * sum(weight * summand) * prod(1 - weight * penalty):
+    reward = prod(gates) * sum(weight * summand) * prod(1 - weight * penalty),
+    {reward_range}:
 
     {reward_table}
 

@@ -68,7 +68,7 @@ class GoalMethods:
 
 
 class DiffDriveParkingEnv(GoalMethods, DiffDriveEnv):
-    DOC_TEMPLATE = """\\
+    DOC_TEMPLATE = """\
     The post's differential-drive robot, asked to drive to a goal pose and stop there.
 
     The motors' constants K1, K2 differ per episode, hidden from the policy, as in every
@@ -99,7 +99,8 @@ class DiffDriveParkingEnv(GoalMethods, DiffDriveEnv):
     {observation_table}
 
     ## Reward
-    Costs (negative) and a bonus, computed from the goal vectors alone:
+    Costs (negative) and a bonus, computed from the goal vectors alone; the reward is
+    {reward_range}:
 
     {reward_table}
 
@@ -111,7 +112,7 @@ class DiffDriveParkingEnv(GoalMethods, DiffDriveEnv):
 
     ## Episode end
     Terminated on success (``info["is_success"]`` True in that step) or a non-finite
-    state; truncated after 400 steps (20 s):
+    state. Truncated after 400 steps (20 s).
 
     {termination_table}
 
@@ -152,10 +153,13 @@ class DiffDriveParkingVectorEnv(GoalMethods, DiffDriveVectorEnv):
 
 class DiffDriveParkingFlatEnv(DiffDriveEnv):
     DOC_TEMPLATE = """\
-    The parking task (:class:`DiffDriveParkingEnv`: drive to a goal pose and stop) with
-    one flat Box observation, for PPO and agents that do not use HER.
+    The parking task (``DiffDriveParkingEnv``: drive to a goal pose and stop) with one
+    flat Box observation, for PPO and agents that do not use HER.
 
     {ids_table}
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: motor voltages V_i = a_i * ``v_max`` (24 V), clipped.
 
     ## Observation space
     ``Box(-10, 10, (12,), float32)``: what the robot senses of itself, then the goal in
@@ -165,10 +169,16 @@ class DiffDriveParkingFlatEnv(DiffDriveEnv):
 
     {observation_table}
 
-    ## Reward, starting state, episode end
-    As ``DiffDriveParking-v0``'s:
+    ## Reward
+    As ``DiffDriveParking-v0``'s, {reward_range}:
 
     {reward_table}
+
+    ## Starting state
+    As ``DiffDriveParking-v0``'s: at rest at the origin, the goal 1 to 4 m away.
+
+    ## Episode end
+    Terminated on success or a non-finite state. Truncated after 400 steps (20 s).
 
     {termination_table}
 
@@ -177,6 +187,9 @@ class DiffDriveParkingFlatEnv(DiffDriveEnv):
 
     ## Arguments
     {settings_table}
+
+    ## Version history
+    - v0: the first flat parking task.
     """
 
     task_class = FlatParkingTask

@@ -43,6 +43,8 @@ class DiffDrivePathEnv(DiffDriveEnv):
     {observation_table}
 
     ## Reward
+    The line's reward, {reward_range}:
+
     {reward_table}
 
     ## Starting state
