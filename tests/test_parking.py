@@ -455,3 +455,18 @@ def test_make_and_make_vec_from_a_clean_process() -> None:
     """)
     assert out == {"single": "DiffDriveParkingEnv", "steps": 400, "truncated": True,
                    "vector": "DiffDriveParkingVectorEnv", "vector_truncated": [True] * 4}
+
+
+def test_extra_observations_join_the_observation_group() -> None:
+    from diffdrive_gym.engine import robot_terms
+    from diffdrive_gym.engine.terms import ObservationTerm
+
+    extra = (ObservationTerm("yaw_rate_again", robot_terms.yaw_rate, {"scale": 1.0}),)
+    env = gym.make(ENV_ID, extra_observations=extra)
+    assert env.observation_space["observation"].shape == (9,)
+    assert env.observation_space["achieved_goal"].shape == (6,)
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, reward, *_ = env.step(np.array([0.5, -0.2], np.float32))
+    assert obs["observation"][8] == pytest.approx(obs["observation"][1] * 2.0, rel=1e-6)
+    assert env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], {}) == reward

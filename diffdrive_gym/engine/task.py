@@ -364,17 +364,17 @@ class Task:
 
     def observation_terms(self) -> tuple[ObservationTerm, ...]:
         """The observation, one term per component, in order: the task's own terms, then
-        ``extra_observations`` (in a Dict observation: then the goal groups' terms)."""
-        own, goal = self._split_goal_terms()
+        ``extra_observations`` (with observation groups: then the other groups' terms)."""
+        own, grouped = self._split_group_terms()
         values = self.values()
         return (*(t.bind(values) for t in own), *self.extra_observations,
-                *(t.bind(values) for t in goal))
+                *(t.bind(values) for t in grouped))
 
-    def _split_goal_terms(self) -> tuple[tuple[ObservationTerm, ...], tuple[ObservationTerm, ...]]:
+    def _split_group_terms(self) -> tuple[tuple[ObservationTerm, ...], tuple[ObservationTerm, ...]]:
         if self.OBSERVATION_GROUPS is None:
             return self.OBSERVATION_TERMS, ()
-        n_goal = sum(size for _, size in self.OBSERVATION_GROUPS[1:])
-        cut = len(self.OBSERVATION_TERMS) - n_goal
+        n_grouped = sum(size for _, size in self.OBSERVATION_GROUPS[1:])
+        cut = len(self.OBSERVATION_TERMS) - n_grouped
         return self.OBSERVATION_TERMS[:cut], self.OBSERVATION_TERMS[cut:]
 
     def observation_groups(self) -> dict[str, slice] | None:
@@ -382,7 +382,7 @@ class Task:
         first group holds the task's own and the extra observation terms."""
         if self.OBSERVATION_GROUPS is None:
             return None
-        own, _ = self._split_goal_terms()
+        own, _ = self._split_group_terms()
         sizes = [len(own) + len(self.extra_observations),
                  *(size for _, size in self.OBSERVATION_GROUPS[1:])]
         edges = [0, *itertools.accumulate(sizes)]
@@ -499,7 +499,7 @@ class Task:
         raise NotImplementedError
 
     def shapes(self, geometry: np.ndarray) -> tuple:
-        """What to draw for the reference or goal (``diffdrive_gym.render.shapes``)."""
+        """What to draw for the reference or goal (``diffdrive_gym.engine.shapes``)."""
         return ()
 
     def readout(self, quantities: np.ndarray) -> list[Reading]:
