@@ -1,7 +1,8 @@
 """Term kernels about the robot itself, the same in every task: its sensors (currents,
 yaw rate from the encoders), the last command, and the effort and smoothness of the
 commands. Each is a term function ``term(s, p, settings, quantities, memory, action,
-*params)`` (see :mod:`diffdrive_gym.engine.terms`); a task lists the ones it uses.
+*params)`` (see :mod:`diffdrive_gym.engine.terms`); a task lists the ones it uses, and
+:data:`CURRENTS_AND_LAST_COMMAND` declares the observation terms every task shares.
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import math
 
 from diffdrive_gym.engine.slots import ACT_1, ACT_2, MEM_PREVIOUS_ACTION_1, MEM_PREVIOUS_ACTION_2
+from diffdrive_gym.engine.terms import ObservationTerm, scaled, unscaled
 from diffdrive_gym.simulation.codegen import kernel
 from diffdrive_gym.simulation.layout import P_R, P_W, S_I1, S_I2, S_PHI1_DOT, S_PHI2_DOT
 
@@ -75,3 +77,15 @@ def action_rate_penalty(s, p, settings, quantities, memory, action, scale):
     rate = 0.5 * (abs(action[ACT_1] - memory[MEM_PREVIOUS_ACTION_1])
                   + abs(action[ACT_2] - memory[MEM_PREVIOUS_ACTION_2]))
     return 1.0 - math.exp(-rate / scale)
+
+
+CURRENT_SCALE = 100.0
+"""A, the motor-current observations' scale (a +-100 A sensor)."""
+
+CURRENTS_AND_LAST_COMMAND = (
+    ObservationTerm("current_1", current_1, {"scale": CURRENT_SCALE}, "i1 / 100 A", scaled),
+    ObservationTerm("current_2", current_2, {"scale": CURRENT_SCALE}, "i2 / 100 A", scaled),
+    ObservationTerm("previous_action_1", previous_action_1, {}, "a1 (last step)", unscaled),
+    ObservationTerm("previous_action_2", previous_action_2, {}, "a2 (last step)", unscaled),
+)
+"""The motor currents and the last commanded action, as every task observes them."""

@@ -217,27 +217,14 @@ class IntegerOrRange:
             raise ValueError(f"{name} must be {self.allowed}, got {value!r}") from None
 
 
-@dataclasses.dataclass(frozen=True)
-class Ranges:
-    """``{key: (lo, hi)}`` for keys in ``keys``, each range checked by ``bound``."""
-
-    keys: tuple[str, ...]
-    bound: Number = Number(0.0, lo_open=True)
-    what: str = "field"
-
-    @property
-    def allowed(self) -> str:
-        return f"{{{self.what}: (lo, hi)}}"
-
-    def __call__(self, name: str, value: Any) -> FrozenMapping:
-        if not isinstance(value, Mapping):
-            raise ValueError(f"{name} must be a dict {{{self.what}: (lo, hi)}}, got {value!r}")
-        unknown = sorted(map(str, set(value) - set(self.keys)))
-        if unknown:
-            raise ValueError(f"{name} has unknown {self.what}(s) {unknown}; allowed: "
-                             f"{list(self.keys)}")
-        return FrozenMapping({key: Range(self.bound)(f"{name}[{key!r}]", value[key])
-                              for key in self.keys if key in value})
+def known_keys(name: str, value: Any, keys: tuple[str, ...], what: str, form: str,
+               allowed: str = "allowed") -> None:
+    """ValueError naming ``name`` unless ``value`` is a mapping whose keys are in ``keys``."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} must be a dict {form}, got {value!r}")
+    unknown = sorted(map(str, set(value) - set(keys)))
+    if unknown:
+        raise ValueError(f"{name} has unknown {what} {unknown}; {allowed}: {list(keys)}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -251,12 +238,8 @@ class StandardDeviations:
         return "{" + ", ".join(f"{k!r}: std {u}" for k, u in self.units.items()) + "}, >= 0"
 
     def __call__(self, name: str, value: Any) -> FrozenMapping:
-        if not isinstance(value, Mapping):
-            raise ValueError(f"{name} must be a dict {{quantity: std}}, got {value!r}")
-        unknown = sorted(map(str, set(value) - set(self.units)))
-        if unknown:
-            raise ValueError(f"{name} has unknown quantities {unknown}; measured quantities: "
-                             f"{list(self.units)}")
+        known_keys(name, value, tuple(self.units), "quantities", "{quantity: std}",
+                   "measured quantities")
         checked = {}
         for key, unit in self.units.items():
             if key in value:

@@ -18,7 +18,6 @@ from diffdrive_gym.engine.terms import (
     Setting,
     TerminationTerm,
     scaled,
-    unscaled,
     wheel_rate_per_scale,
 )
 from diffdrive_gym.simulation.codegen import kernel
@@ -46,8 +45,6 @@ from diffdrive_gym.tasks.parking.quantities import (
     SPEED_SCALE,
     YAW_RATE_SCALE,
 )
-
-CURRENT_SCALE = 100.0  # A
 
 # Goal-vector kernels (from the quantities alone) -------------------------------------------
 
@@ -85,33 +82,10 @@ def goal_yaw_rate_error(quantities):
 
 
 @kernel()
-def goal_vector_component(s, p, settings, quantities, memory, action, slot):
-    """The goal-vector component in quantities slot ``slot`` (float32, as the goal holds it)."""
-    return quantities[int(slot)]
-
-
-@kernel()
-def measured_speed(s, p, settings, quantities, memory, action, scale):
-    """v / scale (m/s / m/s), from the (measured) wheel rates."""
-    return quantities[QTY_SPEED] / scale
-
-
-@kernel()
-def measured_yaw_rate(s, p, settings, quantities, memory, action, scale):
-    """theta' / scale (rad/s / rad/s), from the (measured) wheel rates."""
-    return quantities[QTY_YAW_RATE] / scale
-
-
-@kernel()
-def goal_ahead(s, p, settings, quantities, memory, action, scale):
-    """The goal's position ahead of the robot / scale (m / m)."""
-    return quantities[QTY_GOAL_FORWARD] / scale
-
-
-@kernel()
-def goal_to_the_left(s, p, settings, quantities, memory, action, scale):
-    """The goal's position to the robot's left / scale (m / m)."""
-    return quantities[QTY_GOAL_LEFT] / scale
+def quantity_reading(s, p, settings, quantities, memory, action, slot, scale):
+    """The quantity in slot ``slot`` / scale (its unit / the scale's); the goal vectors'
+    components with scale 1 (float32, as the goal holds them)."""
+    return quantities[int(slot)] / scale
 
 
 @kernel()
@@ -170,35 +144,32 @@ HELPERS = (goal_distance, goal_heading_error, goal_speed_error, goal_yaw_rate_er
 # Declarations ----------------------------------------------------------------------------
 
 ROBOT_TERMS = (
-    ObservationTerm("speed", measured_speed, {"scale": SPEED_SCALE}, "v / 2 m/s", scaled),
-    ObservationTerm("yaw_rate", measured_yaw_rate, {"scale": YAW_RATE_SCALE},
-                    "theta' / 2 rad/s", scaled),
+    ObservationTerm("speed", quantity_reading, {"slot": QTY_SPEED, "scale": SPEED_SCALE},
+                    "v / 2 m/s (measured wheel rates)", scaled),
+    ObservationTerm("yaw_rate", quantity_reading,
+                    {"slot": QTY_YAW_RATE, "scale": YAW_RATE_SCALE},
+                    "theta' / 2 rad/s (measured wheel rates)", scaled),
     ObservationTerm("wheel_rate_1", robot_terms.wheel_rate_1_scaled, {"scale": SPEED_SCALE},
                     "phi1' / (2 m/s / r)", wheel_rate_per_scale),
     ObservationTerm("wheel_rate_2", robot_terms.wheel_rate_2_scaled, {"scale": SPEED_SCALE},
                     "phi2' / (2 m/s / r)", wheel_rate_per_scale),
-    ObservationTerm("current_1", robot_terms.current_1, {"scale": CURRENT_SCALE},
-                    "i1 / 100 A", scaled),
-    ObservationTerm("current_2", robot_terms.current_2, {"scale": CURRENT_SCALE},
-                    "i2 / 100 A", scaled),
-    ObservationTerm("previous_action_1", robot_terms.previous_action_1, {}, "a1 (last step)",
-                    unscaled),
-    ObservationTerm("previous_action_2", robot_terms.previous_action_2, {}, "a2 (last step)",
-                    unscaled),
+    *robot_terms.CURRENTS_AND_LAST_COMMAND,
 )
 """What the robot senses of itself (the ``observation`` of the goal env): no goal in it,
 so a relabelled goal (HER) leaves it valid."""
 
 GOAL_TERMS = tuple(
-    ObservationTerm(f"{side}_{name}", goal_vector_component, {"slot": slot}, unit)
+    ObservationTerm(f"{side}_{name}", quantity_reading, {"slot": slot, "scale": 1.0}, unit)
     for side, first in (("achieved", QTY_ACHIEVED_X), ("desired", QTY_DESIRED_X))
     for slot, (name, unit) in enumerate(zip(GOAL_NAMES, GOAL_UNITS, strict=True), start=first))
 """The ``achieved_goal`` then ``desired_goal`` components."""
 
 FLAT_GOAL_TERMS = (
-    ObservationTerm("goal_forward", goal_ahead, {"scale": POSITION_SCALE},
+    ObservationTerm("goal_forward", quantity_reading,
+                    {"slot": QTY_GOAL_FORWARD, "scale": POSITION_SCALE},
                     "goal ahead / 5 m", scaled),
-    ObservationTerm("goal_left", goal_to_the_left, {"scale": POSITION_SCALE},
+    ObservationTerm("goal_left", quantity_reading,
+                    {"slot": QTY_GOAL_LEFT, "scale": POSITION_SCALE},
                     "goal to the left / 5 m", scaled),
     ObservationTerm("cos_goal_heading", cos_goal_heading, {}, "cos(theta_goal - theta)"),
     ObservationTerm("sin_goal_heading", sin_goal_heading, {}, "sin(theta_goal - theta)"),

@@ -22,7 +22,6 @@ from diffdrive_gym.engine.terms import (
     TerminationTerm,
     relative_speed,
     scaled,
-    unscaled,
     wheel_rate,
 )
 from diffdrive_gym.simulation.codegen import kernel
@@ -38,7 +37,7 @@ from diffdrive_gym.tasks.tracking.quantities import (
 INTEGRAL_LIMIT = 2.0
 """m s, anti-windup bound of the env's cross-track integral."""
 CROSS_TRACK_SCALE = 0.5  # m
-CURRENT_SCALE = 100.0  # A
+CURRENT_SCALE = robot_terms.CURRENT_SCALE  # A
 YAW_RATE_SCALE = 1.0  # rad/s
 INTEGRAL_SCALE = 1.0  # m s
 TRACK_LENGTH = 0.05  # m, r_track = exp(-|e| / 0.05)
@@ -143,14 +142,7 @@ OBSERVATION_TERMS = (
                     "theta' / 1 rad/s", scaled),
     ObservationTerm("wheel_rate_1", wheel_rate_1, {}, "phi1' / (v_ref / r)", wheel_rate),
     ObservationTerm("wheel_rate_2", wheel_rate_2, {}, "phi2' / (v_ref / r)", wheel_rate),
-    ObservationTerm("current_1", robot_terms.current_1, {"scale": CURRENT_SCALE},
-                    "i1 / 100 A", scaled),
-    ObservationTerm("current_2", robot_terms.current_2, {"scale": CURRENT_SCALE},
-                    "i2 / 100 A", scaled),
-    ObservationTerm("previous_action_1", robot_terms.previous_action_1, {}, "a1 (last step)",
-                    unscaled),
-    ObservationTerm("previous_action_2", robot_terms.previous_action_2, {}, "a2 (last step)",
-                    unscaled),
+    *robot_terms.CURRENTS_AND_LAST_COMMAND,
     ObservationTerm("cross_track_integral", cross_track_integral, {"scale": INTEGRAL_SCALE},
                     "int e dt / 1 m s, within +-2 m s", scaled),
 )
