@@ -16,5 +16,6 @@ PROGRAMS: dict[str, str] = {
     "reproduce-post": "diffdrive_zoo.reproduce_post",
     "train-rllib": "diffdrive_zoo.train_rllib",
     "tune-rllib": "diffdrive_zoo.tune_rllib",
+    "web": "diffdrive_zoo.web",
 }
 """``diffdrive-zoo <name>`` -> the module whose ``main(argv)`` runs it."""

@@ -8,13 +8,16 @@
                                         # + the RLlib policy (needs ray: the rllib venv)
     python scripts/evaluate.py --task robustness --video --out outputs/robustness
                                         # DiffDriveLine-v1 under the seven conditions
+    python scripts/evaluate.py --html --out outputs/eval   # + OUT/replay/index.html
 
 Line task (``--task line``, DiffDriveLine-v0, ``evaluation_set``): the post's case
 (K2 = 0.99, starting on the line) and episodes with K1, K2 uniform in (0.9, 1.1), beyond
 the training range (0.95, 1.05), start offsets in +-0.5 m and headings in +-0.3 rad, drawn
 from a fixed seed. Prints a table per agent and writes results.json, results.md and plots
 (paths in the post's case, cross-track error over time, a summary bar chart) to --out;
---video records the post's case per agent.
+--video records the post's case per agent; --html writes every episode of the set as one
+offline replay page, OUT/replay/index.html (``diffdrive_gym.render.replay``: the agents side
+by side on each episode, with a time slider and play speed).
 
 Path task (``--task path``, DiffDrivePath-v0, ``path_evaluation_set``): a circle
 (R = 5 m), a figure-eight and a sine lane, each with K2 = 0.99 and with K1, K2 drawn in
@@ -138,16 +141,41 @@ def reference_points(env: gym.Env) -> np.ndarray | None:
     return None if points is None else np.array(points)
 
 
-def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
+def recorded(env: gym.Env, name: str, records: list | None) -> gym.Env:
+    """``env``, wrapped in a recorder for the replay page if ``records`` is a list."""
+    if records is None:
+        return env
+    from diffdrive_gym.render.replay import RecordEpisodes
+
+    return RecordEpisodes(env, label=name)
+
+
+def run_cases(env: gym.Env, agent: Any, cases: list[tuple], records: list | None
+              ) -> list[Episode]:
+    """``run_episode`` for each (name, options[, seed]) case; with ``records``, each
+    episode's record is appended there too (its case named as the episode)."""
+    runs = []
+    for name, options, *seed in cases:
+        if records is not None:
+            env.case = name
+        runs.append(run_episode(env, agent, name, options, *seed))
+    if records is not None:
+        records.extend(env.episodes)
+    return runs
+
+
+def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int,
+             records: list | None = None
              ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, float]]]:
+    """Every agent on :func:`evaluation_set`; with ``records`` (a list), each episode is
+    also recorded there (``diffdrive_gym.render.replay``) for the replay page."""
     env = gym.make(diffdrive_gym.ENV_ID)
     v_ref = env.unwrapped.task.v_ref
     episodes, summary = {}, {}
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options)
-                for label, options in evaluation_set(n_random)]
+        runs = run_cases(recorded(env, name, records), agent, evaluation_set(n_random), records)
         elapsed = time.perf_counter() - start
         per_episode = [run.metrics(v_ref) for run in runs]
         table = {key: float(np.mean([m[key] for m in per_episode])) for key in per_episode[0]}
@@ -319,9 +347,11 @@ def summarise_path(runs: list[Episode], v_ref: float, duration: float) -> dict[s
     return table
 
 
-def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int
+def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int,
+                  records: list | None = None
                   ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]]]:
-    """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes)."""
+    """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes); with
+    ``records``, recorded there too."""
     env = gym.make(PATH_ENV_ID)
     task = env.unwrapped.task
     duration = env.spec.max_episode_steps * task.control_dt
@@ -329,8 +359,8 @@ def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_rando
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options, seed)
-                for label, options, seed in path_evaluation_set(n_random)]
+        runs = run_cases(recorded(env, name, records), agent, path_evaluation_set(n_random),
+                         records)
         table = summarise_path(runs, task.v_ref, duration)
         table["eval_wall_s"] = time.perf_counter() - start
         episodes[name], summary[name] = runs, table
@@ -398,11 +428,14 @@ def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
 
 def main_path(args: argparse.Namespace, agent_kwargs: dict[str, dict]) -> int:
     """``--task path``: evaluate, print and write the table, the JSON and the plots."""
-    episodes, summary = evaluate_path(args.agents, agent_kwargs, args.episodes)
+    records: list | None = [] if args.html else None
+    episodes, summary = evaluate_path(args.agents, agent_kwargs, args.episodes, records)
     table = markdown_table(summary, PATH_COLUMNS)
     print(table)
     write_atomically(args.out / "results_path.md", table + "\n")
     write_atomically(args.out / "results_path.json", json.dumps(summary, indent=2))
+    if records is not None:
+        write_replay_page(args.out, records, f"{PATH_ENV_ID}: the path evaluation set")
     if args.plots:
         for path in plot_path(episodes, args.out):
             print(f"wrote {path}")
@@ -419,6 +452,15 @@ def record_videos(agent_names: list[str], agent_kwargs: dict[str, dict], out: Pa
         run_episode(env, make_agent(name, env=env, **agent_kwargs.get(name, {})), name,
                     POST_CASE)
         env.close()
+
+
+def write_replay_page(out: Path, records: list, title: str) -> None:
+    """``--html``: the recorded episodes as one replay page in ``out/replay``."""
+    from diffdrive_gym.render.replay import write_replay
+
+    paths = write_replay(out / "replay", records, title)
+    size = sum(path.stat().st_size for path in paths)
+    print(f"wrote {out / 'replay' / 'index.html'} ({len(records)} episodes, {size:,} bytes)")
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -439,7 +481,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
     parser.add_argument("--no-plots", dest="plots", action="store_false")
     parser.add_argument("--video", action="store_true")
+    parser.add_argument("--html", action="store_true",
+                        help="also write the evaluation set's episodes as one replay page, "
+                             "OUT/replay/index.html (every agent side by side per episode)")
     args = parser.parse_args(argv)
+    if args.html and args.task == "robustness":
+        parser.error("--html writes the line or path evaluation set; not with --task robustness")
     if args.task == "robustness":
         unsupported = [name for name in args.agents if name not in ROBUSTNESS_AGENTS]
         if unsupported or args.rllib_checkpoint or args.ppo_stats:
@@ -475,11 +522,14 @@ def main(argv: list[str] | None = None) -> int:
                                 "--out", str(args.out),
                                 *(["--ppo-model", args.ppo_model] if args.ppo_model else []),
                                 *(["--gif"] if args.video else [])])
-    episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes)
+    records: list | None = [] if args.html else None
+    episodes, summary = evaluate(args.agents, agent_kwargs, args.episodes, records)
     table = markdown_table(summary)
     print(table)
     write_atomically(args.out / "results.md", table + "\n")
     write_atomically(args.out / "results.json", json.dumps(summary, indent=2))
+    if records is not None:
+        write_replay_page(args.out, records, f"{diffdrive_gym.ENV_ID}: the evaluation set")
     if args.plots:
         for path in plot(episodes, summary, args.out):
             print(f"wrote {path}")

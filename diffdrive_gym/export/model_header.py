@@ -79,11 +79,11 @@ class CModel:
 
 
 def c_model(hub_force: str) -> CModel:
-    """Hoist, cse and print the model's right-hand side as C99 statements."""
-    import sympy as sp
+    """The model's C99 statements, printed from the shared pipeline
+    (:func:`diffdrive_gym.simulation.codegen.model_code`)."""
     from sympy.printing.c import C99CodePrinter
 
-    from diffdrive_gym.simulation.codegen import _hoist_constants
+    from diffdrive_gym.simulation.codegen import model_code
     from diffdrive_gym.simulation.model import derive
 
     model = derive(check_hub_force(hub_force))
@@ -91,39 +91,32 @@ def c_model(hub_force: str) -> CModel:
     for name in DYNAMIC_STATES:
         if model.rhs[STATE_NAMES.index(name)].free_symbols & positions:
             raise ValueError(f"d{name}/dt depends on a position: the substep rule assumes not")
-    parameters = frozenset(model.parameters)
-    table: dict = {}
-    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
+    code = model_code(hub_force)
     printer = C99CodePrinter()
-    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
-    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
-    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
-    passed = sorted(used & parameters, key=model.parameters.index)
-    constant_symbols = [*table.values(), *passed]
-    const_used = set().union(*(e.free_symbols for e in [*const_exprs, *(e for _, e in const_subs)]),
-                             set(passed))
+    used, const_used = code.rhs_symbols, code.constants_symbols
+    n_hoisted = len(code.hoisted)
 
     constants = [f"const double {name} = params[DIFFDRIVE_P_{macro_name(name)}];"
-                 for name, symbol in zip(PARAMETER_NAMES, model.parameters, strict=True)
+                 for name, symbol in zip(PARAMETER_NAMES, code.parameters, strict=True)
                  if symbol in const_used]
-    constants += [f"const double {s} = {printer.doprint(e)};" for s, e in const_subs]
+    constants += [f"const double {s} = {printer.doprint(e)};" for s, e in code.constant_subs]
     constants += [f"c[{k}] = {printer.doprint(e)};  /* {table_symbol} */"
-                  for k, (e, table_symbol) in enumerate(zip(const_exprs, table.values(),
+                  for k, (e, table_symbol) in enumerate(zip(code.constant_values, code.hoisted,
                                                             strict=True))]
-    constants += [f"c[{len(table) + k}] = {symbol};  /* {symbol} as it is */"
-                  for k, symbol in enumerate(passed)]
+    constants += [f"c[{n_hoisted + k}] = {symbol};  /* {symbol} as it is */"
+                  for k, symbol in enumerate(code.passed)]
 
     rhs = [f"const double {name} = state[DIFFDRIVE_S_{macro_name(name)}];"
-           for name, symbol in zip(STATE_NAMES, model.states, strict=True) if symbol in used]
+           for name, symbol in zip(STATE_NAMES, code.states, strict=True) if symbol in used]
     rhs += [f"const double {name} = volts[{k}];"
-            for k, (name, symbol) in enumerate(zip(INPUT_NAMES, model.inputs, strict=True))
+            for k, (name, symbol) in enumerate(zip(INPUT_NAMES, code.inputs, strict=True))
             if symbol in used]
-    rhs += [f"const double {symbol} = c[{k}];" for k, symbol in enumerate(constant_symbols)
+    rhs += [f"const double {symbol} = c[{k}];" for k, symbol in enumerate(code.constant_symbols)
             if symbol in used]
-    rhs += [f"const double {s} = {printer.doprint(e)};" for s, e in subs]
+    rhs += [f"const double {s} = {printer.doprint(e)};" for s, e in code.subs]
     rhs += [f"dstate[DIFFDRIVE_S_{macro_name(name)}] = {printer.doprint(e)};"
-            for name, e in zip(STATE_NAMES, reduced, strict=True)]
-    return CModel(constants, rhs, len(constant_symbols))
+            for name, e in zip(STATE_NAMES, code.derivatives, strict=True)]
+    return CModel(constants, rhs, code.n_constants)
 
 
 def _indent(lines: list[str], spaces: int = 4) -> str:

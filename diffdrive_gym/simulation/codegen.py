@@ -25,6 +25,8 @@ debugging a kernel with ordinary tools or checking the compiled one against it.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import importlib.util
 import inspect
 import shutil
@@ -161,6 +163,81 @@ def _hoist_constants(expr, parameters: frozenset, table: dict):
     return expr.func(*[_hoist_constants(a, parameters, table) for a in expr.args])
 
 
+@dataclasses.dataclass(frozen=True)
+class ModelCode:
+    """The model's right-hand side prepared once for every printer (numba, C, JavaScript).
+
+    Every parameter-only subexpression is hoisted into a per-robot constants vector ``c``
+    (:func:`_hoist_constants`); the hoisted expressions and the state-dependent rest are
+    each common-subexpression eliminated (``sympy.cse``). A printer writes two functions:
+
+    - constants(p, c): the parameters (``layout.PARAMETER_NAMES``), then
+      ``constant_subs`` (a<n> = ...), then c[k] = ``constant_values[k]`` for the hoisted
+      symbols ``hoisted[k]`` (k<n>), then c[len(hoisted) + k] = ``passed[k]``;
+    - rhs(s, v, c, out): the states and inputs, the ``constant_symbols`` from c, then
+      ``subs`` (e<n> = ...), then out[k] = ``derivatives[k]`` in state order.
+
+    Attributes:
+        states, inputs, parameters: the model's symbols in layout order.
+        constant_subs, constant_values, hoisted, passed, subs, derivatives: as above.
+    """
+
+    states: tuple
+    inputs: tuple
+    parameters: tuple
+    constant_subs: tuple
+    constant_values: tuple
+    hoisted: tuple
+    passed: tuple
+    subs: tuple
+    derivatives: tuple
+
+    @property
+    def constant_symbols(self) -> tuple:
+        """The symbols held in c, in order: the hoisted ones, then the passed parameters."""
+        return (*self.hoisted, *self.passed)
+
+    @property
+    def n_constants(self) -> int:
+        """Length of the constants vector c."""
+        return len(self.constant_symbols)
+
+    @property
+    def rhs_symbols(self) -> set:
+        """The symbols the state-dependent part reads."""
+        return set().union(*(e.free_symbols for e in [*self.derivatives,
+                                                      *(e for _, e in self.subs)]))
+
+    @property
+    def constants_symbols(self) -> set:
+        """The parameter symbols the constants part reads."""
+        return set().union(*(e.free_symbols for e in [*self.constant_values,
+                                                      *(e for _, e in self.constant_subs)]),
+                           set(self.passed))
+
+
+@functools.lru_cache(maxsize=4)
+def model_code(hub_force: str) -> ModelCode:
+    """Hoist and cse the model's right-hand side for ``hub_force`` (imports sympy): the one
+    sympy -> code pipeline behind the numba kernels, the C header and the JavaScript."""
+    import sympy as sp
+
+    from diffdrive_gym.simulation.model import derive
+
+    model = derive(check_hub_force(hub_force))
+    parameters = frozenset(model.parameters)
+    table: dict = {}
+    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
+    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
+    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
+    # Parameters that the state-dependent part uses as they are ride along in c.
+    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
+    passed = sorted(used & parameters, key=model.parameters.index)
+    return ModelCode(tuple(model.states), tuple(model.inputs), tuple(model.parameters),
+                     tuple(const_subs), tuple(const_exprs), tuple(table.values()),
+                     tuple(passed), tuple(subs), tuple(reduced))
+
+
 def kernel_source(hub_force: str) -> tuple[str, int]:
     """Python source of ``constants(p, c)`` and ``rhs(s, v, c, out)``, and len(c).
 
@@ -169,36 +246,24 @@ def kernel_source(hub_force: str) -> tuple[str, int]:
     Shapes: p (11,) parameters, c (n_constants,), s (9,) state, v (2,) volts,
     out (9,) written with the state derivative.
     """
-    import sympy as sp
     from sympy.printing.pycode import PythonCodePrinter
 
-    from diffdrive_gym.simulation.model import derive
-
-    model = derive(hub_force)
-    parameters = frozenset(model.parameters)
-    table: dict = {}
-    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
+    code = model_code(hub_force)
     printer = PythonCodePrinter({"fully_qualified_modules": True})
-    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
-    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
-    # Parameters that the state-dependent part uses as they are ride along in c.
-    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
-    passed = sorted(used & parameters, key=model.parameters.index)
-    constant_symbols = [*table.values(), *passed]
-
+    n_hoisted = len(code.hoisted)
     lines = ["@kernel()", "def constants(p, c):"]
     lines += [f"    {name} = p[{_index_name('P_', k)}]" for k, name in enumerate(PARAMETER_NAMES)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in const_subs]
-    lines += [f"    c[{k}] = {printer.doprint(e)}" for k, e in enumerate(const_exprs)]
-    lines += [f"    c[{len(table) + k}] = {symbol}" for k, symbol in enumerate(passed)]
+    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in code.constant_subs]
+    lines += [f"    c[{k}] = {printer.doprint(e)}" for k, e in enumerate(code.constant_values)]
+    lines += [f"    c[{n_hoisted + k}] = {symbol}" for k, symbol in enumerate(code.passed)]
     lines += ["", "", "@kernel()", "def rhs(s, v, c, out):"]
     lines += [f"    {name} = s[{_index_name('S_', k)}]" for k, name in enumerate(STATE_NAMES)]
     lines += [f"    {name} = v[{_index_name('V_', k)}]" for k, name in enumerate(INPUT_NAMES)]
-    lines += [f"    {symbol} = c[{k}]" for k, symbol in enumerate(constant_symbols)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in subs]
+    lines += [f"    {symbol} = c[{k}]" for k, symbol in enumerate(code.constant_symbols)]
+    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in code.subs]
     lines += [f"    out[{_index_name('S_', k)}] = {printer.doprint(e)}"
-              for k, e in enumerate(reduced)]
-    return "\n".join(lines) + "\n", len(constant_symbols)
+              for k, e in enumerate(code.derivatives)]
+    return "\n".join(lines) + "\n", code.n_constants
 
 
 def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
@@ -290,13 +355,25 @@ def plain_kernels(
 ) -> ModuleType:
     """The same module as :func:`load_kernels` builds, run as plain Python (no numba):
     slow, but every kernel can be stepped through in a debugger."""
-    path, module_name, sources, block = _module_path(hub_force, functions,
-                                                     dict(constants or {}))
-    _ensure_written(path, hub_force, block, sources)
+    path, module_name, _, _ = _module_path(hub_force, functions, dict(constants or {}))
+    text = module_text(hub_force, functions, constants)
     module = ModuleType(f"{module_name}_plain")
     module.PLAIN = True
-    exec(compile(cache.read_checksummed(path), str(path), "exec"), module.__dict__)
+    exec(compile(text, str(path), "exec"), module.__dict__)
     return module
+
+
+def module_text(
+    hub_force: str,
+    functions: Sequence[Callable | str],
+    constants: Mapping[str, int | float] | None = None,
+) -> str:
+    """The text of the module :func:`load_kernels` compiles for these inputs (written to
+    the cache if missing): what another target, such as the browser's JavaScript
+    (:mod:`diffdrive_gym.export.kernel_js`), translates."""
+    path, _, sources, block = _module_path(hub_force, functions, dict(constants or {}))
+    _ensure_written(path, hub_force, block, sources)
+    return cache.read_checksummed(path).decode()
 
 
 def clear_cache() -> None:

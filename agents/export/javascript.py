@@ -1,0 +1,191 @@
+"""The agents for the browser page: their settings as JSON for ``agents.js``.
+
+Every number is read from the Python agent built for the env (``make_agent(name,
+env=env)``): the PID gains and integrator limits, the LQR design (gain, operating point,
+anti-windup) of :func:`agents.lqr.design`, the open loop's action, the PPO policy's
+network and VecNormalize statistics (:func:`agents.export.policy_weights.load_policy_weights`),
+its command history and the LQR it corrects. ``agents.js`` (package data beside this
+file) runs them with the same arithmetic as ``act`` in Python, decoding the observation
+with the env's observation terms' decoders; ``tests/test_web_browser.py`` checks the
+actions against ``make_agent(name, env=env).act`` episode by episode.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from diffdrive_gym.render.web import float32_base64, float64_base64
+
+AGENTS_JS = Path(__file__).resolve().parent / "agents.js"
+"""The JavaScript of the agents (``window.diffdrive.makeAgent``)."""
+
+WEB_AGENTS: tuple[str, ...] = ("open_loop", "pid", "lqr", "ppo")
+"""The agents the page offers."""
+
+DECODERS: tuple[str, ...] = ("scaled", "unscaled", "relative_speed", "wheel_rate")
+"""The observation terms' decoders ``agents.js`` knows (diffdrive_gym.engine.terms)."""
+
+
+def _integrator(integrator: Any) -> dict[str, float | None]:
+    band = integrator.band
+    return {"dt": integrator.dt, "limit": integrator.limit,
+            "band": None if not np.isfinite(band) else band}
+
+
+def _settings(agent: Any) -> dict[str, Any]:
+    """What every agent reads from its env: speeds, the nominal robot, the decoders."""
+    from agents.base import CURVATURE_PREVIEW
+
+    s = agent.settings
+    decoders = []
+    for term in s.observation_terms:
+        name = None if term.decode is None else term.decode.__name__
+        if name is not None and name not in DECODERS:
+            raise ValueError(f"observation term {term.name!r} decodes with {name}, which "
+                             f"agents.js does not know (known: {list(DECODERS)})")
+        decoders.append({"name": term.name, "decode": name, "params": dict(term.params)})
+    return {"v_ref": s.v_ref, "v_max": s.v_max, "control_dt": s.control_dt,
+            "params": {name: getattr(s.params, name) for name in ("r", "w", "K1", "K2")},
+            "decoders": decoders,
+            "curvature_preview": [[name, distance] for name, distance in CURVATURE_PREVIEW]}
+
+
+def _shared_decoders(agents: list[dict[str, Any]]) -> dict[str, Any]:
+    """Move each spec's decoder table into one per task family (the specs keep its key)."""
+    tables: dict[str, Any] = {}
+    for spec in agents:
+        settings = spec["settings"]
+        tables.setdefault(spec["family"], {"decoders": settings.pop("decoders"),
+                                           "curvature_preview": settings.pop(
+                                               "curvature_preview")})
+        settings.pop("decoders", None)
+        settings.pop("curvature_preview", None)
+    return tables
+
+
+def _lqr(agent: Any) -> dict[str, Any]:
+    from agents.lqr import _CURRENTS, _RATES
+
+    design = agent.design
+    return {"gain": design.gain.tolist(), "rate0": design.state[_RATES].tolist(),
+            "current0": design.state[_CURRENTS].tolist(), "volts0": design.volts.tolist(),
+            "curvature_lead": agent.curvature_lead,
+            "cross_track_integral": _integrator(agent.cross_track_integral),
+            "speed_integral": _integrator(agent.speed_integral)}
+
+
+def agent_spec(name: str, env: Any) -> dict[str, Any]:
+    """The JSON settings of agent ``name`` built for ``env`` (a PPO policy by its stem)."""
+    from agents import make_agent
+
+    agent = make_agent(name, env=env)
+    spec: dict[str, Any] = {"agent": name, "settings": _settings(agent)}
+    if name == "open_loop":
+        spec["action"] = agent.act(np.zeros(agent.n_observations)).tolist()
+    elif name == "pid":
+        spec["gains"] = {field: getattr(agent.gains, field)
+                         for field in agent.gains.__dataclass_fields__}
+        spec["cross_track_integral"] = _integrator(agent.cross_track_integral)
+        spec["speed_integral"] = _integrator(agent.speed_integral)
+    elif name == "lqr":
+        spec.update(_lqr(agent))
+    else:
+        raise ValueError(f"agent {name!r} has no JavaScript version; the page offers "
+                         f"{list(WEB_AGENTS)}")
+    return spec
+
+
+def ppo_spec(env: Any) -> dict[str, Any]:
+    """The JSON settings of ``make_agent("ppo", env=env)`` without loading torch: its
+    policy (by stem), command history, residual scale and the LQR it corrects, built
+    as ``PPOAgent`` builds it (``agents.residual.make_base``)."""
+    from agents.open_loop import OpenLoopAgent
+    from agents.ppo import read_command_history, read_residual
+    from agents.residual import make_base
+
+    model_path = shipped_policy_path(env)
+    residual = read_residual(model_path)
+    return {"agent": "ppo", "settings": _settings(OpenLoopAgent(env)),
+            "policy": model_path.stem,
+            "command_history": read_command_history(model_path),
+            "residual_scale": residual["scale"] if residual else 0.0,
+            "base": _lqr(make_base(residual["base"], env)) if residual else None}
+
+
+def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: Sequence[float],
+                  v_ref_choices: Sequence[float]) -> dict[str, Any]:
+    """Every agent the page offers, for each env family, hub-force law, centre-of-mass
+    offset d and v_ref it offers (PPO at the v_ref its policy was trained on), and the
+    PPO policies: ``diffdrive.registerAgents`` takes it."""
+    import gymnasium as gym
+
+    from diffdrive_gym.simulation.layout import PARAMETER_NAMES
+
+    agents, policies, families = [], {}, set()
+    for env_id in env_ids:
+        probe = gym.make(env_id).unwrapped
+        family = type(probe.task).__name__
+        policy_path = shipped_policy_path(probe)
+        if policy_path.stem not in policies:
+            policies[policy_path.stem] = policy_spec(policy_path)
+        trained_v_ref = policies[policy_path.stem]["trained"]["v_ref"]
+        probe.close()
+        for law in hub_forces:
+            for d in d_choices:
+                for v_ref in v_ref_choices:
+                    if family in families and v_ref != trained_v_ref:
+                        continue
+                    env = gym.make(env_id, hub_force=law, params={"d": d}, v_ref=v_ref)
+                    key = {"family": family, "hub_force": law, "v_ref": v_ref,
+                           "params": [getattr(env.unwrapped.params, n) for n in PARAMETER_NAMES]}
+                    if family not in families:
+                        agents += [{**key, **agent_spec(name, env)}
+                                   for name in WEB_AGENTS if name != "ppo"]
+                    if v_ref == trained_v_ref:
+                        agents.append({**key, "env": env_id, **ppo_spec(env)})
+                    env.close()
+        families.add(family)
+    return {"agents": agents, "policies": policies, "families": _shared_decoders(agents)}
+
+
+def shipped_policy_path(env: Any) -> Path:
+    """The policy ``make_agent("ppo", env=env)`` loads (``agents.ppo.SHIPPED_POLICIES``)."""
+    from agents.base import EnvSettings
+    from agents.ppo import SHIPPED_POLICIES, _env_id, shipped_policy_files
+
+    env_id = _env_id(env)
+    key = env_id if env_id in SHIPPED_POLICIES else EnvSettings.from_env(env).task
+    return shipped_policy_files(key)[0]
+
+
+def policy_spec(model_path: str | Path) -> dict[str, Any]:
+    """A PPO policy file as JSON: normalisation, layers (float32, base64), history."""
+    from agents.export.policy_weights import load_policy_weights
+    from agents.ppo import metadata_path
+
+    weights = load_policy_weights(model_path)
+    layers = []
+    for layer in (*weights.hidden, weights.action):
+        if layer.activation not in ("tanh", "relu", "identity", "elu", "leaky_relu"):
+            raise ValueError(f"activation {layer.activation!r} has no JavaScript version")
+        n_out, n_in = layer.weight.shape
+        layers.append({"n_in": n_in, "n_out": n_out, "activation": layer.activation,
+                       "alpha": layer.alpha, "weight": float32_base64(layer.weight),
+                       "bias": float32_base64(layer.bias)})
+    trained = json.loads(metadata_path(model_path).read_text()) \
+        if metadata_path(model_path).is_file() else {}
+    return {"n_obs": weights.n_obs, "normalize": weights.normalize,
+            "obs_mean": float64_base64(weights.obs_mean),
+            "obs_scale": float64_base64(weights.obs_scale),
+            "obs_clip": weights.obs_clip if np.isfinite(weights.obs_clip) else None,
+            "layers": layers, "squash": weights.squash,
+            "command_history": weights.command_history,
+            "residual_scale": weights.residual_scale,
+            "trained": {key: trained.get(key) for key in
+                        ("env_id", "task", "observation_names", "v_ref", "v_max",
+                         "control_dt")}}

@@ -1,0 +1,299 @@
+/* page.js -- the live page: controls, the animation loop, the readout and the plots.
+ *
+ * Each frame (requestAnimationFrame) advances the simulation by the wall time elapsed
+ * times the speed-up, in the env's control steps (agent.act, env.step: the env's own
+ * step), and draws the robot between the last two steps. The headroom is the simulated
+ * time per wall-clock second spent computing it (act + step), measured as it runs.
+ */
+(function () {
+"use strict";
+
+const D = window.diffdrive, R = D.registry, draw = D.draw;
+const $ = (id) => document.getElementById(id);
+const page = R.page;
+const WINDOW = 20;  // s of history in the plots
+const TRAIL = 4000;  // points of trail kept
+const HEADROOM_STEPS = 400;  // the headroom is measured over the last this many steps
+
+draw.setPalette(R.layout.palette);
+
+const state = {
+    env: null, agent: null, observation: null, playing: false, done: null,
+    simTime: 0, target: 0, lastWall: null, previous: null, current: null,
+    trail: [], history: { t: [], e: [], v1: [], v2: [] }, commands: [], ret: 0,
+    stepMs: [], computedSteps: 0, frames: [], scale: 60,
+};
+
+function option(select, value, label, selected) {
+    const element = document.createElement("option");
+    element.value = value;
+    element.textContent = label;
+    if (selected) element.selected = true;
+    select.appendChild(element);
+}
+
+function fillControls() {
+    for (const id of D.envIds()) option($("env"), id, id, id === page.default_env);
+    for (const name of D.agentNames()) option($("agent"), name, page.agent_labels[name] || name, name === page.default_agent);
+    for (const d of page.d) option($("d"), d, d.toFixed(2), d === 0);
+    for (const law of R.layout.hub_force_laws) option($("hub_force"), law, law, law === "wheel");
+    for (const v of page.v_ref) option($("v_ref"), v, v.toFixed(1), v === page.default_v_ref);
+}
+
+function fillPaths() {
+    const spec = R.envs[$("env").value], select = $("path");
+    select.innerHTML = "";
+    const names = Object.keys(spec.geometries);
+    names.forEach((name) => option(select, name, name.replace(/_/g, " "), name === spec.default_geometry));
+    $("path-row").style.display = names.length > 1 ? "" : "none";
+}
+
+function envDefaults() {
+    // The chosen env's own latency and noise, as the controls start.
+    const task = R.envs[$("env").value].task, latency = $("latency");
+    for (const el of Array.from(latency.options)) if (el.dataset.drawn) el.remove();
+    if (Array.isArray(task.action_delay)) {
+        const value = task.action_delay.join(",");
+        const el = document.createElement("option");
+        el.value = value;
+        el.textContent = `${task.action_delay[0]}-${task.action_delay[1]} steps (drawn)`;
+        el.dataset.drawn = "1";
+        latency.appendChild(el);
+        latency.value = value;
+    } else {
+        latency.value = String(task.action_delay);
+    }
+    const own = Object.keys(task.observation_noise).length > 0;
+    $("noise").value = own ? "1" : "0";
+}
+
+function outputs() {
+    for (const id of ["K1", "K2"]) $(id).nextElementSibling.textContent = Number($(id).value).toFixed(3);
+    const factor = Number($("noise").value);
+    $("noise").nextElementSibling.textContent = factor === 0 ? "none" : `${factor}x`;
+}
+
+function kwargs() {
+    const latency = $("latency").value;
+    const factor = Number($("noise").value), noise = {};
+    for (const [name, std] of Object.entries(page.noise)) if (factor > 0) noise[name] = factor * std;
+    return {
+        hub_force: $("hub_force").value,
+        params: Number($("d").value) === 0 ? {} : { d: Number($("d").value) },
+        v_ref: Number($("v_ref").value),
+        action_delay: latency.includes(",") ? latency.split(",").map(Number) : Number(latency),
+        observation_noise: noise,
+        motor_constant_bounds: page.motor_constant_bounds,
+    };
+}
+
+function note(text) { $("note").textContent = text || ""; }
+
+/** A new env and agent from the controls, then a reset. */
+function build() {
+    state.playing = false;
+    $("play").textContent = "Play";
+    try {
+        state.env = new D.Env($("env").value, kwargs());
+    } catch (error) {
+        state.env = null;
+        note(`env: ${error.message}`);
+        return;
+    }
+    try {
+        state.agent = D.makeAgent($("agent").value, state.env);
+        note("");
+    } catch (error) {
+        state.agent = null;
+        note(`${$("agent").value}: ${error.message}`);
+    }
+    reset();
+}
+
+function reset() {
+    const env = state.env;
+    if (!env) return;
+    const options = { motor_constants: [Number($("K1").value), Number($("K2").value)] };
+    if (R.envs[env.id].reset_options.includes("path")) options.path = $("path").value;
+    options.initial_pose = startPose(env, options);
+    try {
+        const first = env.reset({ seed: 0, options });
+        state.observation = first.observation;
+    } catch (error) {
+        note(`reset: ${error.message}`);
+        return;
+    }
+    if (state.agent) state.agent.reset();
+    state.done = null;
+    state.simTime = state.target = 0;
+    state.previous = snapshot();
+    state.current = snapshot();
+    state.trail = [state.current.pose[0], state.current.pose[1]];
+    state.history = { t: [0], e: [env.info().cross_track_error], v1: [0], v2: [0] };
+    state.commands = [];
+    state.ret = 0;
+    render(1);
+}
+
+/** The start pose of the controls, relative to the reference's start (the task's own
+ * start_pose: offset to its left, heading error), moved `along` m along its tangent. */
+function startPose(env, options) {
+    const geometry = env.newGeometry(options);
+    const along = Number($("x0").value), offset = Number($("y0").value);
+    const pose = D.START_POSES[env.spec.reference](env.spec, geometry, offset, Number($("theta0").value));
+    const tangent = pose[2] - Number($("theta0").value);
+    return [pose[0] + along * Math.cos(tangent), pose[1] + along * Math.sin(tangent), pose[2]];
+}
+
+function snapshot() {
+    const env = state.env, L = R.layout, s = env.state;
+    return { pose: [s[L.S_X], s[L.S_Y], s[L.S_THETA]], wheels: [s[L.S_PHI1], s[L.S_PHI2]], info: env.info() };
+}
+
+/** One control step: the agent's action on the env's step. */
+function stepOnce() {
+    const env = state.env;
+    if (!env || !state.agent || state.done) return false;
+    const t0 = performance.now();
+    const action = state.agent.act(state.observation);
+    const result = env.step(action);
+    state.stepMs.push(performance.now() - t0);
+    if (state.stepMs.length > HEADROOM_STEPS) state.stepMs.shift();
+    state.computedSteps += 1;
+    state.observation = result.observation;
+    state.previous = state.current;
+    state.current = snapshot();
+    state.simTime = env.time;
+    state.ret += result.reward;
+    state.lastReward = result.reward;
+    state.trail.push(state.current.pose[0], state.current.pose[1]);
+    if (state.trail.length > 2 * TRAIL) state.trail.splice(0, state.trail.length - 2 * TRAIL);
+    // the voltages applied this step: the command of `delay` steps ago (0 V before it)
+    const S = R.layout.slots, delay = env.memory[0][S.MEM_DELAY];
+    state.commands.push([Math.min(Math.max(action[0], -1), 1), Math.min(Math.max(action[1], -1), 1)]);
+    const applied = state.commands.length > delay ? state.commands[state.commands.length - 1 - delay] : [0, 0];
+    if (state.commands.length > 16) state.commands.shift();
+    const h = state.history, vMax = env.task.v_max;
+    h.t.push(state.simTime); h.e.push(result.info.cross_track_error);
+    h.v1.push(applied[0] * vMax); h.v2.push(applied[1] * vMax);
+    while (h.t.length > 2 && h.t[0] < state.simTime - WINDOW) { h.t.shift(); h.e.shift(); h.v1.shift(); h.v2.shift(); }
+    if (result.terminated || result.truncated) {
+        const reason = env.termination_reasons[result.info.termination_reason];
+        state.done = result.terminated ? `terminated: ${reason}` : "truncated: time limit";
+        state.playing = false;
+        $("play").textContent = "Play";
+    }
+    return true;
+}
+
+function lerpAngle(a, b, w) { return a + w * (b - a); }
+
+function render(alpha) {
+    const env = state.env;
+    if (!env) return;
+    const canvas = $("world"), ctx = canvas.getContext("2d");
+    const p = state.previous, c = state.current, w = Math.min(Math.max(alpha, 0), 1);
+    const pose = [0, 1, 2].map((k) => lerpAngle(p.pose[k], c.pose[k], w));
+    const wheels = [0, 1].map((k) => lerpAngle(p.wheels[k], c.wheels[k], w));
+    const v = draw.view(canvas, [pose[0], pose[1]], state.scale);
+    draw.clear(ctx, v);
+    draw.grid(ctx, v);
+    draw.shapes(ctx, v, env.drawing);
+    draw.trail(ctx, v, state.trail);
+    const dims = Object.assign({}, env.spec.robot, { d: env.params_nominal[R.layout.P_D] });
+    draw.robot(ctx, v, pose, wheels, dims);
+    const h = state.history;
+    draw.plot($("plot-error"), h.t, [{ values: h.e, colour: "#2563eb", label: "e" }],
+              { window: WINDOW, title: "cross-track error", unit: "cm", scale: 100, min_range: 0.01 });
+    draw.plot($("plot-volts"), h.t, [{ values: h.v1, colour: "#ea7618", label: "V1" },
+                                     { values: h.v2, colour: "#0f766e", label: "V2" }],
+              { window: WINDOW, title: "motor voltages (applied)", unit: "V", scale: 1, min_range: 1 });
+    readout();
+}
+
+function readout() {
+    const env = state.env, info = state.current.info, fps = framesPerSecond();
+    const spent = state.stepMs.reduce((a, b) => a + b, 0);
+    const headroom = spent > 0 ? (state.stepMs.length * env.task.control_dt) / (spent / 1000) : null;
+    const lines = [
+        `t          ${state.simTime.toFixed(2)} s   (${env.id}, ${env.n_substeps} RK4 substeps/step)`,
+        `e          ${(100 * info.cross_track_error).toFixed(2)} cm   heading ${info.heading_error.toFixed(3)} rad`,
+        `speed      ${info.speed.toFixed(3)} m/s   K1 ${info.motor_constants[0].toFixed(3)}  K2 ${info.motor_constants[1].toFixed(3)}`,
+        `reward     ${(state.lastReward || 0).toFixed(3)}   return ${state.ret.toFixed(1)}`,
+        `frames     ${fps === null ? "-" : fps.toFixed(0)} /s`,
+        `headroom   ${headroom === null ? "-" : Math.round(headroom)} simulated s per wall s`,
+    ];
+    if (state.done) lines.push(state.done);
+    $("readout").textContent = lines.join("\n");
+    D.pageStats = { fps, headroom, simTime: state.simTime, steps: state.computedSteps };
+}
+
+function framesPerSecond() {
+    const f = state.frames;
+    if (f.length < 2) return null;
+    return (f.length - 1) / ((f[f.length - 1] - f[0]) / 1000);
+}
+
+function frame(now) {
+    state.frames.push(now);
+    while (state.frames.length > 2 && state.frames[0] < now - 1000) state.frames.shift();
+    if (state.playing && state.env) {
+        const dt = state.env.task.control_dt;
+        const wall = state.lastWall === null ? 0 : Math.min((now - state.lastWall) / 1000, 0.1);
+        state.target += wall * Number($("speed").value);
+        while (state.simTime + dt <= state.target && stepOnce()) { /* catch up */ }
+        if (state.done) state.target = state.simTime;
+        // shown one step behind: between the last two steps, at target - dt
+        render((state.target - state.simTime) / dt);
+    } else if (state.env) {
+        readout();
+    }
+    state.lastWall = now;
+    requestAnimationFrame(frame);
+}
+
+function wire() {
+    $("play").addEventListener("click", () => {
+        if (state.done) reset();
+        state.playing = !state.playing;
+        state.target = state.simTime;
+        $("play").textContent = state.playing ? "Pause" : "Play";
+    });
+    $("step").addEventListener("click", () => {
+        state.playing = false;
+        $("play").textContent = "Play";
+        if (stepOnce()) { state.target = state.simTime; render(1); }
+    });
+    $("reset").addEventListener("click", reset);
+    for (const id of ["env", "agent", "d", "hub_force", "v_ref", "latency", "noise"]) {
+        $(id).addEventListener("change", () => {
+            if (id === "env") { fillPaths(); envDefaults(); }
+            outputs();
+            build();
+        });
+    }
+    $("path").addEventListener("change", reset);
+    for (const id of ["x0", "y0", "theta0"]) $(id).addEventListener("change", reset);
+    for (const id of ["K1", "K2"]) {
+        $(id).addEventListener("input", () => {
+            // the true motor constants, changed at once (the agents never see them)
+            outputs();
+            if (state.env) state.env.params[0][R.layout[id === "K1" ? "P_K1" : "P_K2"]] = Number($(id).value);
+        });
+    }
+    $("world").addEventListener("wheel", (event) => {
+        event.preventDefault();
+        state.scale = Math.min(Math.max(state.scale * Math.exp(-event.deltaY / 500), 5), 400);
+        render(1);
+    }, { passive: false });
+}
+
+fillControls();
+fillPaths();
+envDefaults();
+outputs();
+wire();
+build();
+D.page = { state, build, reset, stepOnce, play() { if (!state.playing) $("play").click(); } };
+requestAnimationFrame(frame);
+})();
