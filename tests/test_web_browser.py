@@ -14,15 +14,17 @@ physics, env and agents as Python.
 from __future__ import annotations
 
 import io
+import shutil
 import time
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from web_helpers import browser, open_page, site  # noqa: F401 (fixtures)
+from web_helpers import REQUIRED, browser, open_page, site  # noqa: F401 (fixtures)
 
 from agents import make_agent
 from diffdrive_gym import simulate
+from diffdrive_gym.export.wasm import wasm_source
 from diffdrive_gym.render import renderer
 from diffdrive_gym.render.browser import console_errors, network_requests
 from diffdrive_gym.render.web import _page_paths
@@ -206,3 +208,46 @@ def test_controls_rebuild_the_env(page):
         " s.agent !== null, s.simTime]")
     assert state == ["DiffDrivePath-v0", "post", 1, 1, True, pytest.approx(2.0)]
     assert console_errors(page) == []
+
+
+@pytest.fixture(scope="module")
+def wasm_page(site):  # noqa: F811
+    """The site with the WebAssembly model (the C header compiled by clang) beside it."""
+    if shutil.which("clang") is None:
+        message = "the WebAssembly route needs clang, lld and wasi-libc"
+        if REQUIRED:
+            pytest.fail(message + " (required here; .ci/run installs them)")
+        pytest.skip(message + "; .ci/run installs them")
+    (site / "wasm.js").write_text(wasm_source())
+    html = (site / "index.html").read_text().replace(
+        '<script src="page.js">', '<script src="wasm.js"></script>\n<script src="page.js">')
+    (site / "wasm.html").write_text(html)
+    return site / "wasm.html"
+
+
+def test_wasm_route_matches_python_too(browser, wasm_page):  # noqa: F811
+    """The measured alternative (the page ships the JavaScript route): the C header in
+    WebAssembly gives the same trajectories and, as the env's model, the same episodes."""
+    open_page(browser, wasm_page)
+    for hub_force in ("wheel", "post"):
+        for experiment in EXPERIMENTS:
+            params = experiment.params.replace(d=0.1)
+            js = browser.execute_script("return diffdrive.backends.wasm.simulate(arguments[0])", {
+                "volts": list(experiment.voltages), "duration": experiment.t_final,
+                "params": {"K2": params.K2, "d": 0.1}, "hub_force": hub_force})
+            python = simulate(experiment.voltages, experiment.t_final, params=params,
+                              hub_force=hub_force, dt=0.05)
+            assert np.abs(np.array(js["states"])[:, :2] - python.states[:, :2]).max() <= 1e-9
+    actions = browser.execute_script("""
+        const env = new diffdrive.Env("DiffDriveLine-v1", {}, {model: "wasm"});
+        const agent = diffdrive.makeAgent("lqr", env);
+        let obs = env.reset({seed: 0, options: arguments[0]}).observation;
+        agent.reset();
+        const actions = [];
+        for (let k = 0; k < 100; k++) {
+            const a = agent.act(obs); actions.push(Array.from(a)); obs = env.step(a).observation;
+        }
+        return actions;""", START)
+    _, python_actions, _, _ = python_episode("DiffDriveLine-v1", "lqr", START, 100, 0, {})
+    assert np.abs(np.array(actions) - python_actions).max() <= 1e-5
+    assert console_errors(browser) == []

@@ -13,7 +13,8 @@ const $ = (id) => document.getElementById(id);
 const page = R.page;
 const WINDOW = 20;  // s of history in the plots
 const TRAIL = 4000;  // points of trail kept
-const HEADROOM_STEPS = 400;  // the headroom is measured over the last this many steps
+const BURST_STEPS = 200;  // the headroom: this many steps of a twin env, timed,
+const BURST_EVERY = 2000;  // every this many ms while playing
 
 draw.setPalette(R.layout.palette);
 
@@ -21,7 +22,7 @@ const state = {
     env: null, agent: null, observation: null, playing: false, done: null,
     simTime: 0, target: 0, lastWall: null, previous: null, current: null,
     trail: [], history: { t: [], e: [], v1: [], v2: [] }, commands: [], ret: 0,
-    stepMs: [], computedSteps: 0, frames: [], scale: 60,
+    twin: null, headroom: null, lastBurst: -Infinity, computedSteps: 0, frames: [], scale: 60,
 };
 
 function option(select, value, label, selected) {
@@ -102,9 +103,12 @@ function build() {
     }
     try {
         state.agent = D.makeAgent($("agent").value, state.env);
+        const twinEnv = new D.Env($("env").value, kwargs());
+        state.twin = { env: twinEnv, agent: D.makeAgent($("agent").value, twinEnv), options: null };
         note("");
     } catch (error) {
         state.agent = null;
+        state.twin = null;
         note(`${$("agent").value}: ${error.message}`);
     }
     reset();
@@ -116,6 +120,7 @@ function reset() {
     const options = { motor_constants: [Number($("K1").value), Number($("K2").value)] };
     if (R.envs[env.id].reset_options.includes("path")) options.path = $("path").value;
     options.initial_pose = startPose(env, options);
+    if (state.twin) state.twin.options = options;
     try {
         const first = env.reset({ seed: 0, options });
         state.observation = first.observation;
@@ -154,11 +159,8 @@ function snapshot() {
 function stepOnce() {
     const env = state.env;
     if (!env || !state.agent || state.done) return false;
-    const t0 = performance.now();
     const action = state.agent.act(state.observation);
     const result = env.step(action);
-    state.stepMs.push(performance.now() - t0);
-    if (state.stepMs.length > HEADROOM_STEPS) state.stepMs.shift();
     state.computedSteps += 1;
     state.observation = result.observation;
     state.previous = state.current;
@@ -184,6 +186,26 @@ function stepOnce() {
         $("play").textContent = "Play";
     }
     return true;
+}
+
+/** The headroom: simulated seconds per wall second of agent.act + env.step, timed on a
+ * twin of the env and agent (same settings) so the run shown is not disturbed. */
+function measureHeadroom() {
+    const twin = state.twin;
+    if (!twin) return;
+    let observation = twin.env.reset({ seed: 0, options: twin.options }).observation;
+    twin.agent.reset();
+    const t0 = performance.now();
+    for (let k = 0; k < BURST_STEPS; k++) {
+        const result = twin.env.step(twin.agent.act(observation));
+        observation = result.observation;
+        if (result.terminated || result.truncated) {
+            observation = twin.env.reset({ seed: 0, options: twin.options }).observation;
+            twin.agent.reset();
+        }
+    }
+    const seconds = (performance.now() - t0) / 1000;
+    state.headroom = BURST_STEPS * twin.env.task.control_dt / Math.max(seconds, 1e-6);
 }
 
 function lerpAngle(a, b, w) { return a + w * (b - a); }
@@ -213,15 +235,14 @@ function render(alpha) {
 
 function readout() {
     const env = state.env, info = state.current.info, fps = framesPerSecond();
-    const spent = state.stepMs.reduce((a, b) => a + b, 0);
-    const headroom = spent > 0 ? (state.stepMs.length * env.task.control_dt) / (spent / 1000) : null;
+    const headroom = state.headroom;
     const lines = [
         `t          ${state.simTime.toFixed(2)} s   (${env.id}, ${env.n_substeps} RK4 substeps/step)`,
         `e          ${(100 * info.cross_track_error).toFixed(2)} cm   heading ${info.heading_error.toFixed(3)} rad`,
         `speed      ${info.speed.toFixed(3)} m/s   K1 ${info.motor_constants[0].toFixed(3)}  K2 ${info.motor_constants[1].toFixed(3)}`,
         `reward     ${(state.lastReward || 0).toFixed(3)}   return ${state.ret.toFixed(1)}`,
         `frames     ${fps === null ? "-" : fps.toFixed(0)} /s`,
-        `headroom   ${headroom === null ? "-" : Math.round(headroom)} simulated s per wall s`,
+        `headroom   ${headroom === null ? "-" : Math.round(headroom)} simulated s per wall s (${BURST_STEPS} steps of a twin)`,
     ];
     if (state.done) lines.push(state.done);
     $("readout").textContent = lines.join("\n");
@@ -243,6 +264,7 @@ function frame(now) {
         state.target += wall * Number($("speed").value);
         while (state.simTime + dt <= state.target && stepOnce()) { /* catch up */ }
         if (state.done) state.target = state.simTime;
+        if (now - state.lastBurst > BURST_EVERY) { measureHeadroom(); state.lastBurst = now; }
         // shown one step behind: between the last two steps, at target - dt
         render((state.target - state.simTime) / dt);
     } else if (state.env) {
@@ -294,6 +316,10 @@ envDefaults();
 outputs();
 wire();
 build();
-D.page = { state, build, reset, stepOnce, play() { if (!state.playing) $("play").click(); } };
+D.page = {
+    state, build, reset, stepOnce,
+    play() { if (!state.playing) $("play").click(); },
+    pause() { if (state.playing) $("play").click(); },
+};
 requestAnimationFrame(frame);
 })();
