@@ -4,7 +4,7 @@
 
 writes ``DIR/index.html`` and its scripts: an offline, self-contained site (no server, no
 network: open ``index.html`` from disk) that simulates the robot in real time with the
-package's own model and env step (:mod:`diffdrive_gym.render.web`: sympy's JavaScript
+package's own model and env step (:mod:`diffdrive_gym.export.web`: sympy's JavaScript
 printer on the shared hoist/cse pipeline, and the env's compiled kernels translated from
 the Python numba runs), the open loop, PID, LQR and the shipped PPO policies
 (:mod:`agents.export.javascript`), controls for the motor constants, the centre of mass,
@@ -36,7 +36,7 @@ SITE_FILES: tuple[str, ...] = ("index.html", "style.css", "diffdrive.js", "draw.
 
 def page_config() -> dict:
     """The page's choices: envs, agents, d, v_ref, the noise the slider scales."""
-    from diffdrive_gym.render.web import WEB_ENVS
+    from diffdrive_gym.export.web import WEB_ENVS
     from diffdrive_gym.tasks.tracking.task import LOW_COST_ROBOT
 
     return {"default_env": WEB_ENVS[0], "default_agent": "lqr", "default_v_ref": 2.0,
@@ -49,7 +49,7 @@ def page_config() -> dict:
 def site_sources(env_ids: tuple[str, ...] | None = None) -> dict[str, str]:
     """The generated files of the site: the envs' bundle and the agents' data."""
     from agents.export.javascript import agents_bundle
-    from diffdrive_gym.render.web import WEB_ENVS, bundle_source, page_bundle
+    from diffdrive_gym.export.web import WEB_ENVS, bundle_source, page_bundle
     from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
 
     env_ids = tuple(env_ids or WEB_ENVS)
@@ -67,6 +67,8 @@ def write_site(out_dir: str | Path) -> list[Path]:
     from agents.export.javascript import AGENTS_JS
     from diffdrive_gym.render.web import write_files
 
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise ValueError(f"out_dir {str(out_dir)!r} exists and is not a directory")
     files = site_sources()
     files["agents.js"] = AGENTS_JS.read_text()
     assets = [name for name in SITE_FILES if name not in files]

@@ -25,9 +25,9 @@ from web_helpers import REQUIRED, browser, open_page, site  # noqa: F401 (fixtur
 from agents import make_agent
 from diffdrive_gym import simulate
 from diffdrive_gym.export.wasm import wasm_source
+from diffdrive_gym.export.web import page_paths
 from diffdrive_gym.render import renderer
 from diffdrive_gym.render.browser import console_errors, network_requests
-from diffdrive_gym.render.web import _page_paths
 from diffdrive_zoo.reproduce_post import EXPERIMENTS
 from diffdrive_zoo.web import SITE_FILES
 
@@ -136,7 +136,7 @@ def test_episode_matches_python_agents(page, env_id, agent, options, kwargs, see
         "kwargs": kwargs})
     python_options = dict(options)
     if "path" in python_options:  # the page's named path: the same waypoints
-        python_options["path"] = _page_paths()[python_options["path"]]()
+        python_options["path"] = page_paths()[python_options["path"]]()
     observations, actions, rewards, infos = python_episode(env_id, agent, python_options,
                                                            steps, seed, kwargs)
     assert len(js["actions"]) == len(actions)

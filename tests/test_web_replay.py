@@ -133,3 +133,14 @@ def test_evaluate_html_writes_the_evaluation_set_as_one_page(browser, tmp_path):
         "r.state.panels.map(p => p.episode.label)]")
     assert cases == ["post K2=0.99", "random 0"] and labels == ["pid", "lqr"]
     assert console_errors(browser) == []
+
+
+def test_web_program_refuses_a_file_for_out(tmp_path, capsys):
+    from diffdrive_zoo import PROGRAMS
+    from diffdrive_zoo.web import main
+
+    assert PROGRAMS["web"] == "diffdrive_zoo.web"
+    target = tmp_path / "file"
+    target.write_text("")
+    assert main(["--out", str(target)]) == 2
+    assert "is not a directory" in capsys.readouterr().err

@@ -13,7 +13,7 @@ from web_helpers import browser  # noqa: F401 (fixture)
 
 from diffdrive_gym.export.javascript import core_kernels_js, model_js, task_kernels_js
 from diffdrive_gym.export.kernel_js import TranslationError, parse_signature, translate_module
-from diffdrive_gym.render.web import WEB_ENVS
+from diffdrive_gym.export.web import WEB_ENVS
 from diffdrive_gym.simulation.core import kernels as core_kernels
 from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
 
@@ -94,7 +94,8 @@ def test_translation_keeps_python_semantics(browser):  # noqa: F811
     exec(SEMANTICS, namespace)
     out, grid = np.zeros(12), np.arange(9.0).reshape(3, 3)
     state = np.array([12345], dtype=np.uint64)
-    namespace["probe"](out, grid, state, 3)
+    with np.errstate(over="ignore"):  # uint64 wraps around, as numba's does
+        namespace["probe"](out, grid, state, 3)
     module = translate_module(SEMANTICS)
     js = browser.execute_script(f"""
         const k = ({module.source})({{constants() {{}}, rhs() {{}}}});

@@ -13,6 +13,7 @@ actions against ``make_agent(name, env=env).act`` episode by episode.
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -126,9 +127,14 @@ def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: 
 
     from diffdrive_gym.simulation.layout import PARAMETER_NAMES
 
+    def make(env_id: str, **kwargs: Any) -> Any:
+        with warnings.catch_warnings():  # the page offers the v0 ids on purpose
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return gym.make(env_id, **kwargs)
+
     agents, policies, families = [], {}, set()
     for env_id in env_ids:
-        probe = gym.make(env_id).unwrapped
+        probe = make(env_id).unwrapped
         family = type(probe.task).__name__
         policy_path = shipped_policy_path(probe)
         if policy_path.stem not in policies:
@@ -140,7 +146,7 @@ def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: 
                 for v_ref in v_ref_choices:
                     if family in families and v_ref != trained_v_ref:
                         continue
-                    env = gym.make(env_id, hub_force=law, params={"d": d}, v_ref=v_ref)
+                    env = make(env_id, hub_force=law, params={"d": d}, v_ref=v_ref)
                     key = {"family": family, "hub_force": law, "v_ref": v_ref,
                            "params": [getattr(env.unwrapped.params, n) for n in PARAMETER_NAMES]}
                     if family not in families:

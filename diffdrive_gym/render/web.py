@@ -1,30 +1,23 @@
-"""The browser page's model and envs: what ``diffdrive.js`` runs, generated from the package.
+"""The browser pages' drawing and files: what ``draw.js`` is given, and writing a page.
 
-:func:`page_bundle` collects, for the envs the page offers (``WEB_ENVS``):
+- :func:`drawing_shapes`: a task's ``drawing(geometry)`` keywords as the shapes ``draw.js``
+  draws (``SHAPE_WRITERS`` here, ``SHAPES`` there: a new kind of shape is one entry in
+  each); :func:`robot_shape` the robot's drawn size; :func:`layout_palette` the
+  renderer's colours, so the pages look like ``render_mode="rgb_array"``;
+- :func:`float64_base64` / :func:`float32_base64`: arrays for the pages' scripts;
+- :func:`write_files`: a page's files, each written atomically; :data:`ASSETS` the
+  static ones (``diffdrive.js`` the runtime, ``draw.js``, the live page and the replay
+  page, ``wasm.js``).
 
-- the model for each hub-force law (:func:`diffdrive_gym.export.javascript.model_js`,
-  sympy's JavaScript printer on the shared hoist/cse pipeline);
-- the core's kernels (``simulate()``, the substep rule's Jacobian) and each env's compiled
-  step, translated from the very module text numba compiles
-  (:mod:`diffdrive_gym.export.kernel_js`), keyed by that module's content hash;
-- each env's task settings, term weights (``q``), names, reset options, reference
-  geometries (the line; for the path task the named paths of ``PAGE_PATHS``, made by the
-  task's own ``check_options`` and ``new_geometry``) and their drawing
-  (:func:`drawing_shapes`);
-- the layout (state, parameter and slot names) the runtime indexes with.
-
-:func:`bundle_source` writes it as ``diffdrive.register({...});``; :func:`write_files`
-writes a page's files atomically; :data:`ASSETS` is the directory of the static ones
-(``diffdrive.js`` the runtime, ``draw.js`` the drawing, the live page and the replay
-page). The agents are added by :mod:`diffdrive_zoo.web`, which builds the whole site.
+The envs' JavaScript (model, translated step, settings) is built by
+:mod:`diffdrive_gym.export.web`; the live site by :mod:`diffdrive_zoo.web`; replays by
+:mod:`diffdrive_gym.render.replay`.
 """
 
 from __future__ import annotations
 
 import base64
-import dataclasses
-import json
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -35,27 +28,6 @@ from diffdrive_gym.cache import write_atomically
 ASSETS = Path(__file__).resolve().parent / "assets"
 """The page's static files (package data)."""
 
-WEB_ENVS: tuple[str, ...] = ("DiffDriveLine-v1", "DiffDriveLine-v0", "DiffDriveLineRandomized-v1",
-                             "DiffDrivePath-v0")
-"""The envs the live page offers (the first is the default)."""
-
-
-def _page_paths() -> dict[str, Callable[[], np.ndarray]]:
-    from diffdrive_gym.tasks.path import geometry as paths
-
-    def figure_eight() -> np.ndarray:
-        # start at the right lobe's tip, not at the crossing (as diffdrive_zoo.evaluate)
-        eight = paths.figure_eight_waypoints()[:-1]
-        tip = int(np.argmax(eight[:, 0]))
-        return np.vstack([np.roll(eight, -tip, axis=0), eight[tip:tip + 1]])
-
-    return {"figure_eight": figure_eight, "circle": lambda: paths.circle_waypoints(5.0),
-            "sine_lane": paths.sine_lane_waypoints}
-
-
-PAGE_PATHS: tuple[str, ...] = ("figure_eight", "circle", "sine_lane")
-"""The path task's paths the page holds (the browser has no random paths)."""
-
 
 def float64_base64(values: Any) -> str:
     """float64 values as base64 of their little-endian bytes (``diffdrive.decodeFloat64``)."""
@@ -65,21 +37,6 @@ def float64_base64(values: Any) -> str:
 def float32_base64(values: Any) -> str:
     """float32 values as base64 (``diffdrive.decodeFloat32``)."""
     return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode()
-
-
-def packed_row(row: np.ndarray) -> dict[str, Any]:
-    """A geometry row as {length, segments}: its nonzero runs, base64 float64 (a path row
-    is mostly its unused capacity)."""
-    row = np.asarray(row, dtype=np.float64)
-    nonzero = np.flatnonzero(row)
-    segments, start = [], None
-    for k, index in enumerate(nonzero):
-        if start is None:
-            start = index
-        if k + 1 == len(nonzero) or nonzero[k + 1] > index + 8:  # short zero gaps stay in
-            segments.append([int(start), float64_base64(row[start:index + 1])])
-            start = None
-    return {"length": len(row), "segments": segments}
 
 
 # Drawing -------------------------------------------------------------------------------
@@ -132,8 +89,6 @@ def robot_shape(params: Any) -> dict[str, float]:
     return {"w": params.w, "r": params.r, "t_w": params.t_w, "d": params.d}
 
 
-# Bundle ----------------------------------------------------------------------------------
-
 _PALETTE = {"background": "BACKGROUND", "grid": "GRID_COLOUR", "line": "LINE_COLOUR",
             "trail": "TRAIL_COLOUR", "body": "BODY_COLOUR", "body_edge": "BODY_EDGE",
             "body_mark": "BODY_MARK", "shadow": "SHADOW_COLOUR", "wheel": "WHEEL_COLOUR",
@@ -145,152 +100,6 @@ def layout_palette() -> dict[str, list[int]]:
     from diffdrive_gym.render import renderer
 
     return {key: list(getattr(renderer, name)) for key, name in _PALETTE.items()}
-
-
-def layout_data() -> dict[str, Any]:
-    """Names, slots and rules the runtime indexes with (all from the package)."""
-    from diffdrive_gym.engine.slots import SETTING_NAMES, SLOT_CONSTANTS
-    from diffdrive_gym.engine.step import WORK_LENGTH
-    from diffdrive_gym.engine.terms import OBSERVATION_BOUND
-    from diffdrive_gym.export.model_header import DYNAMIC_STATES
-    from diffdrive_gym.simulation import core, layout
-    from diffdrive_gym.simulation.params import RobotParams
-    from diffdrive_gym.tasks.line.task import LineTask
-    from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT, NOISE_QUANTITIES
-
-    defaults = RobotParams()
-    return {
-        "palette": layout_palette(),
-        **layout.KERNEL_CONSTANTS,
-        "state_names": list(layout.STATE_NAMES), "input_names": list(layout.INPUT_NAMES),
-        "parameter_names": list(layout.PARAMETER_NAMES),
-        "default_params": {name: getattr(defaults, name) for name in layout.PARAMETER_NAMES},
-        "finite_only_params": ["d"],
-        "hub_force_laws": list(layout.HUB_FORCE_LAWS),
-        "deprecated_hub_force_laws": dict(layout.DEPRECATED_HUB_FORCE_LAWS),
-        "setting_names": list(SETTING_NAMES), "slots": dict(SLOT_CONSTANTS),
-        "work_length": WORK_LENGTH, "noise_quantities": list(NOISE_QUANTITIES),
-        "observation_bound": OBSERVATION_BOUND, "integral_limit": INTEGRAL_LIMIT,
-        "dynamic_states": [layout.STATE_NAMES.index(name) for name in DYNAMIC_STATES],
-        "stability_margin": core.STABILITY_MARGIN,
-        "max_substep_search": core.MAX_SUBSTEP_SEARCH,
-        "control_dt": LineTask().control_dt,
-    }
-
-
-def _task_settings(task: Any) -> dict[str, Any]:
-    delay = task.action_delay
-    return {
-        "control_dt": task.control_dt, "v_max": task.v_max, "v_ref": task.v_ref,
-        "motor_constant_range": list(task.motor_constant_range),
-        "motor_constant_bounds": list(task.motor_constant_bounds),
-        "start_offset": task.start_offset, "start_heading": task.start_heading,
-        "max_cross_track": task.max_cross_track, "max_heading_error": task.max_heading_error,
-        "action_delay": list(delay) if isinstance(delay, tuple) else delay,
-        "observation_noise": dict(task.observation_noise),
-        "encoder_resolution": task.encoder_resolution,
-        "param_ranges": {name: list(bounds) for name, bounds in task.param_ranges.items()},
-    }
-
-
-def _geometries(env: Any) -> tuple[dict[str, Any], str]:
-    """The env's reference geometries the page holds, by name, and the default's name."""
-    inner = env.unwrapped
-    task = inner.task
-    rng = np.random.default_rng(0)
-    if "path" not in task.RESET_OPTIONS:
-        options: dict[str, dict] = {"line": {}}
-    else:
-        makers = _page_paths()
-        options = {name: {"path": makers[name]()} for name in PAGE_PATHS}
-    geometries = {}
-    for name, option in options.items():
-        row = task.new_geometry(rng, task.check_options(option))
-        geometries[name] = {"packed": packed_row(row),
-                            "drawing": drawing_shapes(task.drawing(row))}
-    return geometries, next(iter(geometries))
-
-
-@dataclasses.dataclass
-class PageBundle:
-    """What the page's ``diffdrive-data.js`` registers (see :func:`bundle_source`).
-
-    Attributes:
-        layout: :func:`layout_data`.
-        models: hub-force law -> model JavaScript (an expression).
-        core: law -> the core module's ``function (model) {...}``.
-        kernels: module key -> an env step's ``function (model) {...}``.
-        envs: env id -> its settings, names and geometries.
-    """
-
-    layout: dict[str, Any]
-    models: dict[str, str]
-    core: dict[str, str]
-    kernels: dict[str, str]
-    envs: dict[str, dict[str, Any]]
-
-
-def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
-    """One env's entry of the bundle; its translated step modules are added to ``kernels``."""
-    import gymnasium as gym
-
-    from diffdrive_gym.engine.assemble import q_values, task_module_path
-    from diffdrive_gym.export.javascript import task_kernels_js
-    from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
-
-    env = gym.make(env_id)
-    inner = env.unwrapped
-    task = inner.task
-    keys = {}
-    for law in HUB_FORCE_LAWS:
-        key = task_module_path(task, law).stem
-        if key not in kernels:
-            kernels[key] = task_kernels_js(task, law).source
-        keys[law] = key
-    geometries, default = _geometries(env)
-    reference = task.reference
-    spec = {
-        "id": env_id, "task_class": type(task).__name__, "agent_family": type(task).__name__,
-        "reference": reference.name, "geometry_slots": dict(reference.constants),
-        "max_episode_steps": env.spec.max_episode_steps, "kernels": keys,
-        "task": _task_settings(task), "q": q_values(task, inner.batch.kernels.layout).tolist(),
-        "observation_names": list(inner.observation_names),
-        "reward_names": list(inner.reward_names),
-        "termination_reasons": list(inner.termination_reasons),
-        "reset_options": list(task.RESET_OPTIONS), "geometries": geometries,
-        "default_geometry": default, "robot": robot_shape(inner.params),
-    }
-    env.close()
-    return spec
-
-
-def page_bundle(env_ids: Sequence[str] = WEB_ENVS) -> PageBundle:
-    """The models, kernels and envs of the page (needs sympy for the model's printing)."""
-    from diffdrive_gym.export.javascript import core_kernels_js, model_js
-    from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
-
-    kernels: dict[str, str] = {}
-    envs = {env_id: env_spec(env_id, kernels) for env_id in env_ids}
-    return PageBundle(layout_data(), {law: model_js(law) for law in HUB_FORCE_LAWS},
-                      {law: core_kernels_js(law).source for law in HUB_FORCE_LAWS},
-                      kernels, envs)
-
-
-def _code_object(entries: Mapping[str, str]) -> str:
-    return "{\n" + ",\n".join(f"{json.dumps(key)}: {code}" for key, code in entries.items()) \
-        + "\n}"
-
-
-def bundle_source(bundle: PageBundle) -> str:
-    """``diffdrive.register({...});``: the bundle as JavaScript (data as JSON, code as is)."""
-    return ("/* Generated by diffdrive_gym.render.web; do not edit. */\n"
-            "diffdrive.register({\n"
-            f"layout: {json.dumps(bundle.layout)},\n"
-            f"models: {_code_object(bundle.models)},\n"
-            f"core: {_code_object(bundle.core)},\n"
-            f"kernels: {_code_object(bundle.kernels)},\n"
-            f"envs: {json.dumps(bundle.envs)}\n"
-            "});\n")
 
 
 def write_files(out_dir: str | Path, files: Mapping[str, str | bytes],
