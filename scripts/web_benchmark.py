@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
         size = sum(p.stat().st_size for p in directory.iterdir()
                    if p.name not in ("bench.html", "wasm.js"))
         results: dict = {"size": {"site_bytes": size}}
-        with chromium(1280, 860) as driver:
+        with chromium(1280, 1000) as driver:
             driver.get((directory / "bench.html").as_uri())
             time.sleep(0.5)
             results["page"] = {speed: page_rates(driver, speed, args.seconds)

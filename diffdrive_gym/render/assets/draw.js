@@ -204,7 +204,14 @@ function plot(canvas, t, series, options) {
     ctx.fillText(options.title, left, 11);
     ctx.fillText(`${(bound * options.scale).toPrecision(2)} ${options.unit}`, 2, top + 8);
     ctx.fillText(`${(-bound * options.scale).toPrecision(2)}`, 2, H - bottom);
-    ctx.fillText(`t = ${t1.toFixed(1)} s`, W - right - 60, H - 4);
+    const first = t1 - options.window, tick = options.window > 30 ? 10 : options.window > 8 ? 5 : 1;
+    ctx.strokeStyle = "#eef1f5";
+    for (let time = Math.ceil(first / tick) * tick; time <= t1 + 1e-9; time += tick) {
+        ctx.beginPath();
+        ctx.moveTo(X(time), top); ctx.lineTo(X(time), H - bottom);
+        ctx.stroke();
+        ctx.fillText(`${time.toFixed(0)} s`, X(time) - 8, H - 4);
+    }
     series.forEach((s, k) => {
         ctx.strokeStyle = s.colour;
         ctx.lineWidth = 1.5;

@@ -22,7 +22,7 @@ const state = {
     env: null, agent: null, observation: null, playing: false, done: null,
     simTime: 0, target: 0, lastWall: null, previous: null, current: null,
     trail: [], history: { t: [], e: [], v1: [], v2: [] }, commands: [], ret: 0,
-    twin: null, headroom: null, lastBurst: -Infinity, computedSteps: 0, frames: [], scale: 60,
+    twin: null, headroom: null, lastBurst: -Infinity, computedSteps: 0, frames: [], scale: 45,
 };
 
 function option(select, value, label, selected) {
