@@ -1,6 +1,7 @@
 """Measure the browser page in headless Chromium: frame rate, headroom, the two model routes.
 
     python scripts/web_benchmark.py [--json out.json] [--screenshot docs/img/web.png]
+                                    [--fidelity]
 
 Writes the live page (``diffdrive_zoo.web.write_site``) and, if clang can target
 WebAssembly, the compiled C header beside it (``diffdrive_gym.export.wasm``), then reports
@@ -13,7 +14,9 @@ WebAssembly, the compiled C header beside it (``diffdrive_gym.export.wasm``), th
   JavaScript printer) and with the WebAssembly one (the C header), ms per run and the
   largest |x, y| difference from Python's ``simulate()`` over the post's three
   experiments, both laws, d = 0 and 0.1; and the env step with each model, us per step;
-- ``size``: bytes of the site.
+- ``size``: bytes of the site;
+- ``fidelity`` (``--fidelity``): the largest |difference| of the page's episodes
+  (``diffdrive.episode``) from the Python loop with ``make_agent(name, env=env)``.
 
 ``--screenshot PATH`` also saves the page after a few seconds of LQR (the README's image).
 """
@@ -173,11 +176,60 @@ def routes(driver, wasm: bool) -> dict[str, dict[str, float]]:
     return out
 
 
+FIDELITY_EPISODES = [
+    *[("DiffDriveLine-v1", name, {"motor_constants": [1.0, 0.99],
+                                  "initial_pose": [0.0, 0.3, 0.1]}, {}, 0, 200)
+      for name in ("open_loop", "pid", "lqr", "ppo")],
+    *[("DiffDriveLineRandomized-v1", name, {}, {}, 5, 400) for name in ("pid", "lqr", "ppo")],
+    *[("DiffDrivePath-v0", name, {"path": "figure_eight", "motor_constants": [1.0, 0.99]},
+       {}, 2, 400) for name in ("pid", "lqr", "ppo")],
+    ("DiffDriveLine-v0", "ppo", {"motor_constants": [1.02, 0.97],
+                                 "initial_pose": [0.0, -0.4, 0.2]}, {}, 0, 400),
+]
+"""The episodes of tests/test_web_browser.py (the v0 PPO over 400 steps here, not 50)."""
+
+
+def fidelity(driver) -> dict[str, dict[str, float]]:
+    """Largest |difference| of the page's episodes from the Python loop with the agent."""
+    import gymnasium as gym
+
+    from agents import make_agent
+    from diffdrive_gym.export.web import page_paths
+
+    out = {}
+    for env_id, name, options, kwargs, seed, steps in FIDELITY_EPISODES:
+        js = driver.execute_script("return diffdrive.episode(arguments[0])", {
+            "env": env_id, "agent": name, "options": options, "steps": steps, "seed": seed,
+            "kwargs": kwargs})
+        python_options = dict(options)
+        if "path" in python_options:
+            python_options["path"] = page_paths()[python_options["path"]]()
+        env = gym.make(env_id, **kwargs)
+        agent = make_agent(name, env=env)
+        obs, _ = env.reset(seed=seed, options=python_options)
+        agent.reset()
+        observations, actions, rewards = [obs], [], []
+        for _ in range(len(js["actions"])):
+            action = agent.act(obs)
+            obs, reward, *_ = env.step(action)
+            observations.append(obs)
+            actions.append(action)
+            rewards.append(reward)
+        out[f"{env_id} {name}"] = {
+            "steps": len(actions),
+            "actions": float(np.abs(np.array(js["actions"]) - actions).max()),
+            "observations": float(np.abs(np.array(js["observations"]) - observations).max()),
+            "rewards": float(np.abs(np.array(js["rewards"]) - rewards).max())}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--screenshot", type=Path, default=None)
     parser.add_argument("--seconds", type=float, default=6.0, help="per page measurement")
+    parser.add_argument("--fidelity", action="store_true",
+                        help="also compare the page's episodes with Python's")
     args = parser.parse_args(argv)
     directory = Path(tempfile.mkdtemp(prefix="diffdrive-web-"))
     try:
@@ -192,6 +244,8 @@ def main(argv: list[str] | None = None) -> int:
                                for speed in ("1", "32")}
             results["loop"] = loop_headroom(driver)
             results["routes"] = routes(driver, wasm)
+            if args.fidelity:
+                results["fidelity"] = fidelity(driver)
             if args.screenshot:
                 driver.get((directory / "index.html").as_uri())
                 driver.execute_script("diffdrive.page.play()")
