@@ -118,6 +118,30 @@ def ppo_spec(env: Any) -> dict[str, Any]:
             "base": _lqr(make_base(residual["base"], env)) if residual else None}
 
 
+class ConfiguredEnv:
+    """What an agent reads from an env (its task, nominal robot, hub-force law and id),
+    without the env's compiled step: ``make_agent(name, env=ConfiguredEnv(...))`` builds
+    the agent ``make_agent(name, env=gym.make(env_id, hub_force=..., params=...,
+    v_ref=...))`` would, for each of the page's many configurations, without compiling
+    a kernel module for each hub-force law."""
+
+    def __new__(cls, env_id: str, task: Any, params: Any, hub_force: str) -> Any:
+        import types
+
+        import gymnasium as gym
+
+        from diffdrive_gym.envs.base import TaskEnvMixin
+
+        class Settings(TaskEnvMixin):
+            pass
+
+        env = Settings()
+        env.batch = types.SimpleNamespace(task=task, tasks=[task], params_nominal=params,
+                                          hub_force=hub_force)
+        env.spec = gym.spec(env_id)
+        return env
+
+
 def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: Sequence[float],
                   v_ref_choices: Sequence[float]) -> dict[str, Any]:
     """Every agent the page offers, for each env family, hub-force law, centre-of-mass
@@ -125,36 +149,35 @@ def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: 
     PPO policies: ``diffdrive.registerAgents`` takes it."""
     import gymnasium as gym
 
-    from diffdrive_gym.simulation.layout import PARAMETER_NAMES
-
-    def make(env_id: str, **kwargs: Any) -> Any:
-        with warnings.catch_warnings():  # the page offers the v0 ids on purpose
-            warnings.simplefilter("ignore", DeprecationWarning)
-            return gym.make(env_id, **kwargs)
+    from diffdrive_gym.simulation.layout import PARAMETER_NAMES, check_hub_force
+    from diffdrive_gym.simulation.params import RobotParams
 
     agents, policies, families = [], {}, set()
     for env_id in env_ids:
-        probe = make(env_id).unwrapped
-        family = type(probe.task).__name__
+        with warnings.catch_warnings():  # the page offers the v0 ids on purpose
+            warnings.simplefilter("ignore", DeprecationWarning)
+            probe = gym.make(env_id)
+        task = probe.unwrapped.task
+        family = type(task).__name__
         policy_path = shipped_policy_path(probe)
+        probe.close()
         if policy_path.stem not in policies:
             policies[policy_path.stem] = policy_spec(policy_path)
         trained_v_ref = policies[policy_path.stem]["trained"]["v_ref"]
-        probe.close()
-        for law in hub_forces:
+        for law in map(check_hub_force, hub_forces):
             for d in d_choices:
                 for v_ref in v_ref_choices:
                     if family in families and v_ref != trained_v_ref:
                         continue
-                    env = make(env_id, hub_force=law, params={"d": d}, v_ref=v_ref)
+                    params = RobotParams(d=d)
+                    env = ConfiguredEnv(env_id, task.replace(v_ref=v_ref), params, law)
                     key = {"family": family, "hub_force": law, "v_ref": v_ref,
-                           "params": [getattr(env.unwrapped.params, n) for n in PARAMETER_NAMES]}
+                           "params": [getattr(params, n) for n in PARAMETER_NAMES]}
                     if family not in families:
                         agents += [{**key, **agent_spec(name, env)}
                                    for name in WEB_AGENTS if name != "ppo"]
                     if v_ref == trained_v_ref:
                         agents.append({**key, "env": env_id, **ppo_spec(env)})
-                    env.close()
         families.add(family)
     return {"agents": agents, "policies": policies, "families": _shared_decoders(agents)}
 

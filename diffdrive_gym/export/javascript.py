@@ -21,12 +21,9 @@ from pathlib import Path
 from diffdrive_gym import cache
 from diffdrive_gym.export.kernel_js import TranslatedModule, translate_module
 from diffdrive_gym.simulation import core
-from diffdrive_gym.simulation.codegen import model_code, module_text
+from diffdrive_gym.simulation.codegen import _index_name, module_text, printed_model
 from diffdrive_gym.simulation.layout import (
-    INPUT_NAMES,
     KERNEL_CONSTANTS,
-    PARAMETER_NAMES,
-    STATE_NAMES,
     check_hub_force,
 )
 
@@ -49,11 +46,6 @@ def _printer():
             return super()._print_Pow(expr)
 
     return Printer()
-
-
-def _index_name(prefix: str, index: int) -> str:
-    return next(name for name, value in KERNEL_CONSTANTS.items()
-                if name.startswith(prefix) and value == index)
 
 
 def _model_cache_path(hub_force: str) -> Path:
@@ -82,30 +74,19 @@ def model_js(hub_force: str) -> str:
 
 
 def _print_model(hub_force: str) -> str:
-    code = model_code(hub_force)
-    printer = _printer()
-    n_hoisted = len(code.hoisted)
+    m = printed_model(hub_force, _printer(), only_used=True)
     lines = ["(function () {", '"use strict";']
     lines += [f"const {name} = {value};" for name, value in sorted(KERNEL_CONSTANTS.items())]
-    lines += [f"const N_CONSTANTS = {code.n_constants};", "function constants(p, c) {"]
-    lines += [f"    const {name} = p[{_index_name('P_', k)}];"
-              for k, name in enumerate(PARAMETER_NAMES)]
-    lines += [f"    const {symbol} = {printer.doprint(e)};" for symbol, e in code.constant_subs]
-    lines += [f"    c[{k}] = {printer.doprint(e)};" for k, e in enumerate(code.constant_values)]
-    lines += [f"    c[{n_hoisted + k}] = {symbol};" for k, symbol in enumerate(code.passed)]
+    lines += [f"const N_CONSTANTS = {m.n_constants};", "function constants(p, c) {"]
+    lines += [f"    const {name} = p[{_index_name('P_', k)}];" for name, k in m.parameters]
+    lines += [f"    const {symbol} = {text};" for symbol, text in m.constant_subs]
+    lines += [f"    c[{k}] = {text};" for k, text, _ in m.constants]
     lines += ["}", "function rhs(s, v, c, out) {"]
-    used = code.rhs_symbols
-    lines += [f"    const {name} = s[{_index_name('S_', k)}];"
-              for k, (name, symbol) in enumerate(zip(STATE_NAMES, code.states, strict=True))
-              if symbol in used]
-    lines += [f"    const {name} = v[{_index_name('V_', k)}];"
-              for k, (name, symbol) in enumerate(zip(INPUT_NAMES, code.inputs, strict=True))
-              if symbol in used]
-    lines += [f"    const {symbol} = c[{k}];" for k, symbol in enumerate(code.constant_symbols)
-              if symbol in used]
-    lines += [f"    const {symbol} = {printer.doprint(e)};" for symbol, e in code.subs]
-    lines += [f"    out[{_index_name('S_', k)}] = {printer.doprint(e)};"
-              for k, e in enumerate(code.derivatives)]
+    lines += [f"    const {name} = s[{_index_name('S_', k)}];" for name, k in m.states]
+    lines += [f"    const {name} = v[{_index_name('V_', k)}];" for name, k in m.inputs]
+    lines += [f"    const {symbol} = c[{k}];" for symbol, k in m.loaded]
+    lines += [f"    const {symbol} = {text};" for symbol, text in m.subs]
+    lines += [f"    out[{_index_name('S_', k)}] = {text};" for k, text in m.derivatives]
     lines += ["}", f'return {{constants, rhs, N_CONSTANTS, hub_force: "{hub_force}"}};',
               "})()"]
     return "\n".join(lines)

@@ -25,7 +25,6 @@ from __future__ import annotations
 import dataclasses
 
 from diffdrive_gym.simulation.layout import (
-    INPUT_NAMES,
     N_INPUTS,
     N_PARAMETERS,
     N_STATES,
@@ -83,7 +82,7 @@ def c_model(hub_force: str) -> CModel:
     (:func:`diffdrive_gym.simulation.codegen.model_code`)."""
     from sympy.printing.c import C99CodePrinter
 
-    from diffdrive_gym.simulation.codegen import model_code
+    from diffdrive_gym.simulation.codegen import printed_model
     from diffdrive_gym.simulation.model import derive
 
     model = derive(check_hub_force(hub_force))
@@ -91,32 +90,19 @@ def c_model(hub_force: str) -> CModel:
     for name in DYNAMIC_STATES:
         if model.rhs[STATE_NAMES.index(name)].free_symbols & positions:
             raise ValueError(f"d{name}/dt depends on a position: the substep rule assumes not")
-    code = model_code(hub_force)
-    printer = C99CodePrinter()
-    used, const_used = code.rhs_symbols, code.constants_symbols
-    n_hoisted = len(code.hoisted)
-
+    m = printed_model(hub_force, C99CodePrinter(), only_used=True)
     constants = [f"const double {name} = params[DIFFDRIVE_P_{macro_name(name)}];"
-                 for name, symbol in zip(PARAMETER_NAMES, code.parameters, strict=True)
-                 if symbol in const_used]
-    constants += [f"const double {s} = {printer.doprint(e)};" for s, e in code.constant_subs]
-    constants += [f"c[{k}] = {printer.doprint(e)};  /* {table_symbol} */"
-                  for k, (e, table_symbol) in enumerate(zip(code.constant_values, code.hoisted,
-                                                            strict=True))]
-    constants += [f"c[{n_hoisted + k}] = {symbol};  /* {symbol} as it is */"
-                  for k, symbol in enumerate(code.passed)]
-
+                 for name, _ in m.parameters]
+    constants += [f"const double {symbol} = {text};" for symbol, text in m.constant_subs]
+    constants += [f"c[{k}] = {text};  /* {what} */" for k, text, what in m.constants]
     rhs = [f"const double {name} = state[DIFFDRIVE_S_{macro_name(name)}];"
-           for name, symbol in zip(STATE_NAMES, code.states, strict=True) if symbol in used]
-    rhs += [f"const double {name} = volts[{k}];"
-            for k, (name, symbol) in enumerate(zip(INPUT_NAMES, code.inputs, strict=True))
-            if symbol in used]
-    rhs += [f"const double {symbol} = c[{k}];" for k, symbol in enumerate(code.constant_symbols)
-            if symbol in used]
-    rhs += [f"const double {s} = {printer.doprint(e)};" for s, e in code.subs]
-    rhs += [f"dstate[DIFFDRIVE_S_{macro_name(name)}] = {printer.doprint(e)};"
-            for name, e in zip(STATE_NAMES, code.derivatives, strict=True)]
-    return CModel(constants, rhs, code.n_constants)
+           for name, _ in m.states]
+    rhs += [f"const double {name} = volts[{k}];" for name, k in m.inputs]
+    rhs += [f"const double {symbol} = c[{k}];" for symbol, k in m.loaded]
+    rhs += [f"const double {symbol} = {text};" for symbol, text in m.subs]
+    rhs += [f"dstate[DIFFDRIVE_S_{macro_name(STATE_NAMES[k])}] = {text};"
+            for k, text in m.derivatives]
+    return CModel(constants, rhs, m.n_constants)
 
 
 def _indent(lines: list[str], spaces: int = 4) -> str:

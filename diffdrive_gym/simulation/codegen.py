@@ -238,6 +238,63 @@ def model_code(hub_force: str) -> ModelCode:
                      tuple(passed), tuple(subs), tuple(reduced))
 
 
+@dataclasses.dataclass(frozen=True)
+class PrintedModel:
+    """:class:`ModelCode` printed by one sympy printer: what every target's two functions
+    hold, leaving only the syntax (declarations, array names) to the target.
+
+    Attributes:
+        parameters: (name, index in p) the constants function reads.
+        constant_subs: (a<n>, printed expression).
+        constants: (index in c, printed value, what it holds: "k<n>" or the parameter).
+        states, inputs: (name, index in s / v) the rhs reads.
+        loaded: (symbol, index in c) the rhs reads from c.
+        subs: (e<n>, printed expression).
+        derivatives: (state index, printed expression), in state order.
+        n_hoisted, n_constants: hoisted symbols, length of c.
+    """
+
+    parameters: tuple[tuple[str, int], ...]
+    constant_subs: tuple[tuple[str, str], ...]
+    constants: tuple[tuple[int, str, str], ...]
+    states: tuple[tuple[str, int], ...]
+    inputs: tuple[tuple[str, int], ...]
+    loaded: tuple[tuple[str, int], ...]
+    subs: tuple[tuple[str, str], ...]
+    derivatives: tuple[tuple[int, str], ...]
+    n_hoisted: int
+    n_constants: int
+
+
+def printed_model(hub_force: str, printer, only_used: bool) -> PrintedModel:
+    """The model for ``hub_force`` printed by ``printer`` (a sympy code printer); with
+    ``only_used``, the inputs each function does not read are left out."""
+    code = model_code(hub_force)
+    rhs_used, constants_used = code.rhs_symbols, code.constants_symbols
+
+    def keep(symbol, used: set) -> bool:
+        return not only_used or symbol in used
+
+    n_hoisted = len(code.hoisted)
+    return PrintedModel(
+        parameters=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(PARAMETER_NAMES, code.parameters, strict=True)) if keep(symbol, constants_used)),
+        constant_subs=tuple((str(a), printer.doprint(e)) for a, e in code.constant_subs),
+        constants=(*((k, printer.doprint(e), str(symbol)) for k, (e, symbol) in enumerate(
+            zip(code.constant_values, code.hoisted, strict=True))),
+            *((n_hoisted + k, str(symbol), f"{symbol} as it is")
+              for k, symbol in enumerate(code.passed))),
+        states=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(STATE_NAMES, code.states, strict=True)) if keep(symbol, rhs_used)),
+        inputs=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(INPUT_NAMES, code.inputs, strict=True)) if keep(symbol, rhs_used)),
+        loaded=tuple((str(symbol), k) for k, symbol in enumerate(code.constant_symbols)
+                     if keep(symbol, rhs_used)),
+        subs=tuple((str(e_k), printer.doprint(e)) for e_k, e in code.subs),
+        derivatives=tuple((k, printer.doprint(e)) for k, e in enumerate(code.derivatives)),
+        n_hoisted=n_hoisted, n_constants=code.n_constants)
+
+
 def kernel_source(hub_force: str) -> tuple[str, int]:
     """Python source of ``constants(p, c)`` and ``rhs(s, v, c, out)``, and len(c).
 
@@ -248,22 +305,18 @@ def kernel_source(hub_force: str) -> tuple[str, int]:
     """
     from sympy.printing.pycode import PythonCodePrinter
 
-    code = model_code(hub_force)
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-    n_hoisted = len(code.hoisted)
+    m = printed_model(hub_force, PythonCodePrinter({"fully_qualified_modules": True}), False)
     lines = ["@kernel()", "def constants(p, c):"]
-    lines += [f"    {name} = p[{_index_name('P_', k)}]" for k, name in enumerate(PARAMETER_NAMES)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in code.constant_subs]
-    lines += [f"    c[{k}] = {printer.doprint(e)}" for k, e in enumerate(code.constant_values)]
-    lines += [f"    c[{n_hoisted + k}] = {symbol}" for k, symbol in enumerate(code.passed)]
+    lines += [f"    {name} = p[{_index_name('P_', k)}]" for name, k in m.parameters]
+    lines += [f"    {symbol} = {text}" for symbol, text in m.constant_subs]
+    lines += [f"    c[{k}] = {text}" for k, text, _ in m.constants]
     lines += ["", "", "@kernel()", "def rhs(s, v, c, out):"]
-    lines += [f"    {name} = s[{_index_name('S_', k)}]" for k, name in enumerate(STATE_NAMES)]
-    lines += [f"    {name} = v[{_index_name('V_', k)}]" for k, name in enumerate(INPUT_NAMES)]
-    lines += [f"    {symbol} = c[{k}]" for k, symbol in enumerate(code.constant_symbols)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in code.subs]
-    lines += [f"    out[{_index_name('S_', k)}] = {printer.doprint(e)}"
-              for k, e in enumerate(code.derivatives)]
-    return "\n".join(lines) + "\n", code.n_constants
+    lines += [f"    {name} = s[{_index_name('S_', k)}]" for name, k in m.states]
+    lines += [f"    {name} = v[{_index_name('V_', k)}]" for name, k in m.inputs]
+    lines += [f"    {symbol} = c[{k}]" for symbol, k in m.loaded]
+    lines += [f"    {symbol} = {text}" for symbol, text in m.subs]
+    lines += [f"    out[{_index_name('S_', k)}] = {text}" for k, text in m.derivatives]
+    return "\n".join(lines) + "\n", m.n_constants
 
 
 def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
