@@ -4,9 +4,10 @@
   sympy's JavaScript printer from the shared hoist/cse pipeline
   (:func:`diffdrive_gym.simulation.codegen.model_code`, the one behind the numba kernels
   and the C header), as ``(function () { ...; return {constants, rhs, N_CONSTANTS}; })()``.
-- :func:`kernels_js`: any kernel module that :func:`~diffdrive_gym.simulation.codegen.
-  load_kernels` compiles (the core's RK4 for ``simulate``; an env's step with its task's
-  terms), translated from its generated text by :mod:`diffdrive_gym.export.kernel_js`.
+- :func:`kernels_js`: any kernel module that
+  :func:`~diffdrive_gym.simulation.codegen.load_kernels` compiles (the core's RK4 for
+  ``simulate``; an env's step with its task's terms), translated from its generated text
+  by :mod:`diffdrive_gym.export.kernel_js`.
 - :func:`task_kernels_js`: the module of one task structure, the engine's own inputs.
 
 The two are joined in the page as ``factory(model)``: the translated module calls the

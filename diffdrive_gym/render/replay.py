@@ -172,13 +172,13 @@ def _row_info(info: dict[str, Any], j: int) -> dict[str, Any]:
 
 
 class RecordEpisodes(gym.Wrapper):
-    """Records every episode of a single diffdrive-gym env into :attr:`episodes`.
+    """Records every episode of a single diffdrive-gym env into ``episodes``.
 
     Args:
         env: the env (or any wrapper of one).
         label: who drives (shown on the replay page), e.g. the agent's name.
 
-    Set :attr:`case` before a reset to name the episode that reset starts. An episode is
+    Set ``case`` before a reset to name the episode that reset starts. An episode is
     kept when it ends (terminated or truncated), or, cut short, at the next reset or at
     :meth:`close` (both flags False then).
     """
@@ -199,6 +199,7 @@ class RecordEpisodes(gym.Wrapper):
         self._current = None
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        """Keep the episode cut short (if any), reset, and start recording the next one."""
         self._keep()
         obs, info = self.env.reset(**kwargs)
         inner = _inner(self.env)
@@ -208,6 +209,7 @@ class RecordEpisodes(gym.Wrapper):
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Step and record; an episode that ends is kept in ``episodes``."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         if self._current is not None:
             self._current.add(action, reward, info, self._wheels())
@@ -216,6 +218,7 @@ class RecordEpisodes(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
     def close(self) -> None:
+        """Keep the episode cut short (if any) and close the env."""
         self._keep()
         super().close()
 
@@ -230,7 +233,7 @@ class RecordVectorEpisodes(VectorWrapper):
     Works with each autoreset mode: NEXT_STEP (an ended env's next step starts its new
     episode), SAME_STEP (``final_info`` ends the episode, the step's info starts the next)
     and DISABLED (``reset_mask`` starts new ones). Episodes cut short are kept at
-    :meth:`close`. :attr:`case` names the episodes reset starts.
+    :meth:`close`. ``case`` names the episodes reset starts.
     """
 
     def __init__(self, env: Any, label: str = "") -> None:
@@ -259,6 +262,7 @@ class RecordVectorEpisodes(VectorWrapper):
         self._current[j] = None
 
     def reset(self, *, seed: Any = None, options: Any = None) -> tuple[Any, dict[str, Any]]:
+        """Reset (the ``reset_mask`` envs, or all); their recording starts anew."""
         mask = np.ones(self.num_envs, dtype=bool)
         if isinstance(options, dict) and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"], dtype=bool)
@@ -270,6 +274,7 @@ class RecordVectorEpisodes(VectorWrapper):
         return obs, info
 
     def step(self, actions: Any) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
+        """Step every env and record; each episode that ends is kept in ``episodes``."""
         obs, rewards, terminated, truncated, info = self.env.step(actions)
         mode = _inner(self.env).autoreset_mode
         actions = np.asarray(actions)
@@ -296,6 +301,7 @@ class RecordVectorEpisodes(VectorWrapper):
         return obs, rewards, terminated, truncated, info
 
     def close(self, **kwargs: Any) -> None:
+        """Keep the episodes cut short and close the vector env."""
         for j in range(self.num_envs):
             self._keep(j)
         super().close(**kwargs)
@@ -306,8 +312,8 @@ def record_episode(env: gym.Env, agent: Any, *, seed: int | None = None,
                    case: str = "", max_steps: int | None = None) -> EpisodeRecord:
     """One episode of ``agent`` (``reset()``, ``act(obs)``) in ``env``, recorded.
 
-    ``env`` may already be a :class:`RecordEpisodes` (its :attr:`~RecordEpisodes.episodes`
-    then keep the record too); label: default the agent's ``name``; max_steps: stop
+    ``env`` may already be a :class:`RecordEpisodes` (its ``episodes`` then keep the
+    record too); label: default the agent's ``name``; max_steps: stop
     earlier than the env's own end (the record is then neither terminated nor truncated).
     """
     recorder = env if isinstance(env, RecordEpisodes) else RecordEpisodes(env)

@@ -168,7 +168,7 @@ class ModelCode:
     """The model's right-hand side prepared once for every printer (numba, C, JavaScript).
 
     Every parameter-only subexpression is hoisted into a per-robot constants vector ``c``
-    (:func:`_hoist_constants`); the hoisted expressions and the state-dependent rest are
+    (``_hoist_constants``); the hoisted expressions and the state-dependent rest are
     each common-subexpression eliminated (``sympy.cse``). A printer writes two functions:
 
     - constants(p, c): the parameters (``layout.PARAMETER_NAMES``), then
