@@ -203,9 +203,8 @@ def test_controls_rebuild_the_env(page):
         set('latency', '1'); set('noise', '1');""")
     state = page.execute_script(
         "const s = diffdrive.page.state; for (let k = 0; k < 40; k++) diffdrive.page.stepOnce();"
-        "return [s.env.id, s.env.hub_force, s.env.memory[0][diffdrive.registry.layout.slots"
-        ".MEM_DELAY], s.env.settings[0][diffdrive.registry.layout.slots.SET_NOISE_ON],"
-        " s.agent !== null, s.simTime]")
+        "return [s.env.id, s.env.hub_force, s.env.memory[0][s.env.kernels.MEM_DELAY],"
+        " s.env.settings[0][s.env.kernels.SET_NOISE_ON], s.agent !== null, s.simTime]")
     assert state == ["DiffDrivePath-v0", "post", 1, 1, True, pytest.approx(2.0)]
     assert console_errors(page) == []
 

@@ -78,15 +78,12 @@ def packed_row(row: np.ndarray) -> dict[str, Any]:
 # Bundle ----------------------------------------------------------------------------------
 
 def layout_data() -> dict[str, Any]:
-    """Names, slots and rules the runtime indexes with (all from the package)."""
-    from diffdrive_gym.engine.slots import SETTING_NAMES, SLOT_CONSTANTS
-    from diffdrive_gym.engine.step import WORK_LENGTH
-    from diffdrive_gym.engine.terms import OBSERVATION_BOUND
+    """Names and rules the runtime indexes with (the model's; each env's slots are its
+    module's named constants and its entry's, see :func:`engine_view`)."""
     from diffdrive_gym.export.model_header import DYNAMIC_STATES
     from diffdrive_gym.simulation import core, layout
     from diffdrive_gym.simulation.params import RobotParams
     from diffdrive_gym.tasks.line.task import LineTask
-    from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT, NOISE_QUANTITIES
 
     defaults = RobotParams()
     return {
@@ -98,14 +95,38 @@ def layout_data() -> dict[str, Any]:
         "finite_only_params": ["d"],
         "hub_force_laws": list(layout.HUB_FORCE_LAWS),
         "deprecated_hub_force_laws": dict(layout.DEPRECATED_HUB_FORCE_LAWS),
-        "setting_names": list(SETTING_NAMES), "slots": dict(SLOT_CONSTANTS),
-        "work_length": WORK_LENGTH, "noise_quantities": list(NOISE_QUANTITIES),
-        "observation_bound": OBSERVATION_BOUND, "integral_limit": INTEGRAL_LIMIT,
         "dynamic_states": [layout.STATE_NAMES.index(name) for name in DYNAMIC_STATES],
         "stability_margin": core.STABILITY_MARGIN,
         "max_substep_search": core.MAX_SUBSTEP_SEARCH,
         "control_dt": LineTask().control_dt,
     }
+
+
+INFO_QUANTITIES: tuple[tuple[str, str], ...] = (
+    ("cross_track_error", "ERR_CROSS_TRACK"), ("heading_error", "ERR_HEADING"),
+    ("speed", "ERR_SPEED"), ("progress", "ERR_PROGRESS"))
+"""The ``info`` keys :meth:`RobotBatch.infos` reads from the step's errors row, by slot."""
+
+
+def engine_view(env: Any) -> dict[str, Any]:
+    """What the runtime needs of an env's engine beyond its kernel module: the settings
+    row it was made with and the names of its entries, the measured quantities whose
+    noise is set, the length of its quantities (errors) row and which of them are
+    ``info`` keys, the step's scratch length before the model's constants, and the
+    terms' settings (``q``). The one place that reads the engine's Python side
+    (``diffdrive_gym.engine``)."""
+    from diffdrive_gym.engine import slots
+    from diffdrive_gym.engine.assemble import q_values
+    from diffdrive_gym.engine.step import WORK_LENGTH
+    from diffdrive_gym.tasks.tracking.task import NOISE_QUANTITIES
+
+    inner = env.unwrapped
+    batch = inner.batch
+    return {"settings": batch.settings[0].tolist(), "setting_names": list(slots.SETTING_NAMES),
+            "noise_quantities": list(NOISE_QUANTITIES), "n_quantities": slots.N_ERRORS,
+            "info_quantities": [[key, getattr(slots, slot)] for key, slot in INFO_QUANTITIES],
+            "work_length": WORK_LENGTH,  # the runtime adds its model's N_CONSTANTS
+            "q": q_values(inner.task, batch.kernels.layout).tolist()}
 
 
 def _task_settings(task: Any) -> dict[str, Any]:
@@ -164,7 +185,7 @@ def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
     """One env's entry of the bundle; its translated step modules are added to ``kernels``."""
     import gymnasium as gym
 
-    from diffdrive_gym.engine.assemble import q_values, task_module_path
+    from diffdrive_gym.engine.assemble import task_module_path
     from diffdrive_gym.export.javascript import task_kernels_js
     from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
 
@@ -180,12 +201,10 @@ def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
             kernels[key] = task_kernels_js(task, law).source
         keys[law] = key
     geometries, default = _geometries(env)
-    reference = task.reference
     spec = {
         "id": env_id, "task_class": type(task).__name__, "agent_family": type(task).__name__,
-        "reference": reference.name, "geometry_slots": dict(reference.constants),
-        "max_episode_steps": env.spec.max_episode_steps, "kernels": keys,
-        "task": _task_settings(task), "q": q_values(task, inner.batch.kernels.layout).tolist(),
+        "reference": task.reference.name, "max_episode_steps": env.spec.max_episode_steps,
+        "kernels": keys, "task": _task_settings(task), **engine_view(env),
         "observation_names": list(inner.observation_names),
         "reward_names": list(inner.reward_names),
         "termination_reasons": list(inner.termination_reasons),

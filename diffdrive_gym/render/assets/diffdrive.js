@@ -459,23 +459,30 @@ const simulateWith = diffdrive.simulateWith = function (spec, backend) {
 
 /* ------------------------------------------------------------------ envs */
 
-/** How each reference places the start pose (the task's start_pose, ported): a new
- * reference adds one entry. */
+/** How each reference places the start pose (its task's start_pose, ported; K: the
+ * env's kernel module, whose named constants index the geometry row): a new reference
+ * adds one entry here and, if it keeps memory of its own, one in START_MEMORY. */
 const START_POSES = {
-    line(task, geometry, offset, heading) {
-        const G = task.geometry_slots, lineHeading = geometry[G.LINE_HEADING];
-        return [geometry[G.LINE_X] - offset * Math.sin(lineHeading),
-                geometry[G.LINE_Y] + offset * Math.cos(lineHeading), lineHeading + heading];
+    line(K, geometry, offset, heading) {
+        const lineHeading = geometry[K.LINE_HEADING];
+        return [geometry[K.LINE_X] - offset * Math.sin(lineHeading),
+                geometry[K.LINE_Y] + offset * Math.cos(lineHeading), lineHeading + heading];
     },
-    path(task, geometry, offset, heading) {
-        const G = task.geometry_slots, capacity = Math.trunc(geometry[G.PATH_CAPACITY]);
-        const at = G.PATH_HEADER;
-        const x = geometry[at + G.PATH_X * capacity], y = geometry[at + G.PATH_Y * capacity];
-        const tangent = geometry[at + G.PATH_HEADING * capacity];
+    path(K, geometry, offset, heading) {
+        const capacity = Math.trunc(geometry[K.PATH_CAPACITY]), at = K.PATH_HEADER;
+        const x = geometry[at + K.PATH_X * capacity], y = geometry[at + K.PATH_Y * capacity];
+        const tangent = geometry[at + K.PATH_HEADING * capacity];
         return [x - offset * Math.sin(tangent), y + offset * Math.cos(tangent), tangent + heading];
     },
 };
 diffdrive.START_POSES = START_POSES;
+
+/** The reference's memory at the start (the task's start_episode, ported): where the
+ * path's nearest-point search begins (its first segment, or a search of the whole path
+ * for a pose given by the reset option). */
+const START_MEMORY = {
+    path(K, memory, options) { memory[K.MEM_REFERENCE_INDEX] = options.initial_pose ? -1 : 0; },
+};
 
 function unpackRow(packed) {
     // A geometry row sent as {length, segments: [[offset, base64 float64], ...]}.
@@ -535,7 +542,7 @@ function taskSettings(spec, kwargs) {
     }
     if ("observation_noise" in kwargs) {
         const noise = kwargs.observation_noise || {};
-        const quantities = layout().noise_quantities;
+        const quantities = spec.noise_quantities;
         const unknown = Object.keys(noise).filter((k) => !quantities.includes(k));
         if (unknown.length) fail(`observation_noise has unknown quantities ${JSON.stringify(unknown)}; measured quantities: ${JSON.stringify(quantities)}`);
         task.observation_noise = {};
@@ -560,17 +567,21 @@ function taskSettings(spec, kwargs) {
     return task;
 }
 
-/** TrackingTask.settings_array(): the step's settings row. */
-function settingsRow(task) {
-    const L = layout(), noise = task.observation_noise;
-    const values = {
-        control_dt: task.control_dt, v_max: task.v_max, v_ref: task.v_ref,
-        observation_bound: L.observation_bound, integral_limit: L.integral_limit,
-        noise_on: Object.values(noise).some((v) => v > 0) ? 1 : 0,
-        encoder_ticks: task.encoder_resolution,
+/** The task's settings_array() with the page's changes: the row the env was made with
+ * (spec.settings), its v_ref, noise and encoder settings replaced by name
+ * (spec.setting_names). */
+function settingsRow(task, spec) {
+    const row = Float64Array.from(spec.settings), noise = task.observation_noise;
+    const set = (name, value) => {
+        const k = spec.setting_names.indexOf(name);
+        if (k < 0) fail(`${spec.id} has no setting ${name}`);
+        row[k] = value;
     };
-    for (const name of L.noise_quantities) values[`noise_${name}`] = noise[name] || 0;
-    return Float64Array.from(L.setting_names, (name) => values[name]);
+    set("v_ref", task.v_ref);
+    set("noise_on", Object.values(noise).some((v) => v > 0) ? 1 : 0);
+    set("encoder_ticks", task.encoder_resolution);
+    for (const name of spec.noise_quantities) set(`noise_${name}`, noise[name] || 0);
+    return row;
 }
 
 function maxDelay(task) {
@@ -597,7 +608,7 @@ class Env {
         this.kernels = instantiate(`${spec.kernels[this.hub_force]}/${this.hub_force}/${modelName}`,
                                    registry.kernels[spec.kernels[this.hub_force]], this.hub_force,
                                    modelName === "js" ? null : diffdrive.backends[modelName].model(this.hub_force));
-        const K = this.kernels, S = L.slots;
+        const K = this.kernels;
         this.observation_names = spec.observation_names;
         this.reward_names = spec.reward_names;
         this.termination_reasons = spec.termination_reasons;
@@ -606,20 +617,20 @@ class Env {
         this.actions = K.__matrix(1, 2);
         this.params = K.__matrix(1, L.parameter_names.length);
         this.params[0].set(this.params_nominal);
-        this.settings = K.__matrix(1, S.N_SETTINGS);
-        this.settings[0].set(settingsRow(this.task));
+        this.settings = K.__matrix(1, spec.settings.length);
+        this.settings[0].set(settingsRow(this.task, spec));
         this.q = K.__matrix(1, spec.q.length);
         this.q[0].set(spec.q);
-        this.memory = K.__matrix(1, S.N_MEMORY + 2 * maxDelay(this.task));
+        this.memory = K.__matrix(1, K.N_MEMORY + 2 * maxDelay(this.task));
         this.noise = new BigUint64Array(1);
         this.obs = K.__rows(new Float32Array(spec.observation_names.length), 1, spec.observation_names.length);
         this.reward = new Float64Array(1);
         this.reward_terms = K.__matrix(1, spec.reward_names.length);
         this.status = new Float64Array(1);
-        this.errors = K.__matrix(1, S.N_ERRORS);
+        this.quantities = K.__matrix(1, spec.n_quantities);
         this.elapsed = new Float64Array(1);
         this.active = new Uint8Array([1]);
-        this.work = new Float64Array(L.work_length + registry.models[this.hub_force].N_CONSTANTS);
+        this.work = new Float64Array(spec.work_length + registry.models[this.hub_force].N_CONSTANTS);
         this.rows = new Int32Array([0]);
         this.n_substeps = this.substeps();
         this.geometry = null;
@@ -675,25 +686,28 @@ class Env {
     /** reset(seed, options): RobotBatch.reset_row and observe (the same draws). */
     reset(args) {
         const { seed, options } = args || {};
-        const L = layout(), S = L.slots, task = this.task;
+        const L = layout(), K = this.kernels, task = this.task;
         const checked = this.checkOptions(options);
         if (seed !== undefined && seed !== null) this.rng = new NumpyGenerator(seed);
         if (!this.rng) this.rng = new NumpyGenerator(Math.floor(Math.random() * 2 ** 32));
         const rng = this.rng;
+        // RobotBatch.reset_row: the draws in its order (K, then the task's start: offset,
+        // heading, geometry), then what the realism options draw
         const k = [rng.uniform(...task.motor_constant_range), rng.uniform(...task.motor_constant_range)];
+        const memory = this.memory[0];
+        memory.fill(0);
         const offset = rng.uniform(-task.start_offset, task.start_offset);
         const heading = rng.uniform(-task.start_heading, task.start_heading);
         const geometry = this.newGeometry(checked);
         this.geometryRows = this.geometryRows && this.geometryRows[0].length === geometry.length
-            ? this.geometryRows : this.kernels.__matrix(1, geometry.length);
+            ? this.geometryRows : K.__matrix(1, geometry.length);
         this.geometryRows[0].set(geometry);
-        const pose = START_POSES[this.spec.reference](this.spec, geometry, offset, heading);
-        const memory = this.memory[0];
-        memory.fill(0);
+        const pose = START_POSES[this.spec.reference](K, geometry, offset, heading);
+        if (START_MEMORY[this.spec.reference]) START_MEMORY[this.spec.reference](K, memory, checked);
         let delay = task.action_delay;
         if (Array.isArray(delay)) delay = rng.integers(delay[0], delay[1] + 1);
-        memory[S.MEM_DELAY] = delay;
-        if (this.settings[0][S.SET_NOISE_ON] > 0) this.noise[0] = rng.seed63();
+        memory[K.MEM_DELAY] = delay;
+        if (this.settings[0][K.SET_NOISE_ON] > 0) this.noise[0] = rng.seed63();
         for (const [name, [lo, hi]] of Object.entries(task.param_ranges)) {
             this.params[0][L.parameter_names.indexOf(name)] = rng.uniform(lo, hi);
         }
@@ -703,13 +717,12 @@ class Env {
         const state = this.states[0];
         state.fill(0);
         state.set(checked.initial_pose || pose, L.S_X);
-        memory[S.MEM_REFERENCE_INDEX] = checked.initial_pose ? -1 : 0;
         this.reward[0] = 0;
         this.reward_terms[0].fill(0);
         this.status[0] = 0;
         this.elapsed[0] = 0;
         this.kernels.observe_rows(this.states, this.params, this.settings, this.q, this.geometryRows,
-                                  this.memory, this.noise, this.obs, this.errors, this.rows);
+                                  this.memory, this.noise, this.obs, this.quantities, this.rows);
         return { observation: Float32Array.from(this.obs[0]), info: this.info() };
     }
 
@@ -721,7 +734,7 @@ class Env {
         this.actions[0][1] = a[1];
         this.kernels.step_batch(this.states, this.actions, this.params, this.settings, this.q,
                                 this.geometryRows, this.n_substeps, this.memory, this.noise, this.obs,
-                                this.reward, this.reward_terms, this.status, this.errors,
+                                this.reward, this.reward_terms, this.status, this.quantities,
                                 this.elapsed, this.active, this.work);
         return {
             observation: Float32Array.from(this.obs[0]), reward: this.reward[0],
@@ -732,14 +745,11 @@ class Env {
     }
 
     info() {
-        const L = layout(), S = L.slots, e = this.errors[0], s = this.states[0];
-        const info = {
-            pose: [s[L.S_X], s[L.S_Y], s[L.S_THETA]],
-            cross_track_error: e[S.ERR_CROSS_TRACK], heading_error: e[S.ERR_HEADING],
-            speed: e[S.ERR_SPEED], progress: e[S.ERR_PROGRESS],
-            motor_constants: [this.params[0][L.P_K1], this.params[0][L.P_K2]],
-            termination_reason: this.status[0],
-        };
+        const L = layout(), q = this.quantities[0], s = this.states[0];
+        const info = { pose: [s[L.S_X], s[L.S_Y], s[L.S_THETA]] };
+        for (const [key, k] of this.spec.info_quantities) info[key] = q[k];
+        info.motor_constants = [this.params[0][L.P_K1], this.params[0][L.P_K2]];
+        info.termination_reason = this.status[0];
         this.reward_names.forEach((name, k) => { info[`reward_${name}`] = this.reward_terms[0][k]; });
         return info;
     }

@@ -145,7 +145,7 @@ function reset() {
 function startPose(env, options) {
     const geometry = env.newGeometry(options);
     const along = Number($("x0").value), offset = Number($("y0").value);
-    const pose = D.START_POSES[env.spec.reference](env.spec, geometry, offset, Number($("theta0").value));
+    const pose = D.START_POSES[env.spec.reference](env.kernels, geometry, offset, Number($("theta0").value));
     const tangent = pose[2] - Number($("theta0").value);
     return [pose[0] + along * Math.cos(tangent), pose[1] + along * Math.sin(tangent), pose[2]];
 }
@@ -171,7 +171,7 @@ function stepOnce() {
     state.trail.push(state.current.pose[0], state.current.pose[1]);
     if (state.trail.length > 2 * TRAIL) state.trail.splice(0, state.trail.length - 2 * TRAIL);
     // the voltages applied this step: the command of `delay` steps ago (0 V before it)
-    const S = R.layout.slots, delay = env.memory[0][S.MEM_DELAY];
+    const delay = env.memory[0][env.kernels.MEM_DELAY];
     state.commands.push([Math.min(Math.max(action[0], -1), 1), Math.min(Math.max(action[1], -1), 1)]);
     const applied = state.commands.length > delay ? state.commands[state.commands.length - 1 - delay] : [0, 0];
     if (state.commands.length > 16) state.commands.shift();
