@@ -118,28 +118,26 @@ def ppo_spec(env: Any) -> dict[str, Any]:
             "base": _lqr(make_base(residual["base"], env)) if residual else None}
 
 
-class ConfiguredEnv:
+def configured_env(env_id: str, task: Any, params: Any, hub_force: str) -> Any:
     """What an agent reads from an env (its task, nominal robot, hub-force law and id),
-    without the env's compiled step: ``make_agent(name, env=ConfiguredEnv(...))`` builds
+    without the env's compiled step: ``make_agent(name, env=configured_env(...))`` builds
     the agent ``make_agent(name, env=gym.make(env_id, hub_force=..., params=...,
-    v_ref=...))`` would, for each of the page's many configurations, without compiling
-    a kernel module for each hub-force law."""
+    v_ref=...))`` would, for each of the page's many configurations, without compiling a
+    kernel module for each hub-force law."""
+    import types
 
-    def __new__(cls, env_id: str, task: Any, params: Any, hub_force: str) -> Any:
-        import types
+    import gymnasium as gym
 
-        import gymnasium as gym
+    from diffdrive_gym.envs.base import TaskEnvMixin
 
-        from diffdrive_gym.envs.base import TaskEnvMixin
+    class Settings(TaskEnvMixin):  # the mixin's task, params and hub_force read .batch
+        pass
 
-        class Settings(TaskEnvMixin):
-            pass
-
-        env = Settings()
-        env.batch = types.SimpleNamespace(task=task, tasks=[task], params_nominal=params,
-                                          hub_force=hub_force)
-        env.spec = gym.spec(env_id)
-        return env
+    env = Settings()
+    env.batch = types.SimpleNamespace(task=task, tasks=[task], params_nominal=params,
+                                      hub_force=hub_force)
+    env.spec = gym.spec(env_id)
+    return env
 
 
 def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: Sequence[float],
@@ -170,7 +168,7 @@ def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: 
                     if family in families and v_ref != trained_v_ref:
                         continue
                     params = RobotParams(d=d)
-                    env = ConfiguredEnv(env_id, task.replace(v_ref=v_ref), params, law)
+                    env = configured_env(env_id, task.replace(v_ref=v_ref), params, law)
                     key = {"family": family, "hub_force": law, "v_ref": v_ref,
                            "params": [getattr(params, n) for n in PARAMETER_NAMES]}
                     if family not in families:

@@ -22,7 +22,8 @@
  *       .reset({seed, options}) -> {observation, info};  .step(action) -> {observation,
  *       reward, terminated, truncated, info}
  *   episode({env, agent, options, steps, seed, kwargs}) -> {observations, actions, rewards,
- *       terminated, truncated, infos}   (agents from agents.js)
+ *       terminated, truncated, infos}   (agents from agents.js; env default
+ *       "DiffDriveLine-v1", agent "lqr", steps 400, seed 0, kwargs as gym.make's)
  */
 (function (global) {
 "use strict";
