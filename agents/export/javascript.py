@@ -40,8 +40,6 @@ def _integrator(integrator: Any) -> dict[str, float | None]:
 
 def _settings(agent: Any) -> dict[str, Any]:
     """What every agent reads from its env: speeds, the nominal robot, the decoders."""
-    from agents.base import CURVATURE_PREVIEW
-
     s = agent.settings
     decoders = []
     for term in s.observation_terms:
@@ -53,7 +51,8 @@ def _settings(agent: Any) -> dict[str, Any]:
     return {"v_ref": s.v_ref, "v_max": s.v_max, "control_dt": s.control_dt,
             "params": {name: getattr(s.params, name) for name in ("r", "w", "K1", "K2")},
             "decoders": decoders,
-            "curvature_preview": [[name, distance] for name, distance in CURVATURE_PREVIEW]}
+            "curvature_preview": [[name, distance]
+                                  for name, distance in s.task.CURVATURE_PREVIEW]}
 
 
 def _shared_decoders(agents: list[dict[str, Any]]) -> dict[str, Any]:

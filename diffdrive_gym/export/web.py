@@ -102,31 +102,23 @@ def layout_data() -> dict[str, Any]:
     }
 
 
-INFO_QUANTITIES: tuple[tuple[str, str], ...] = (
-    ("cross_track_error", "ERR_CROSS_TRACK"), ("heading_error", "ERR_HEADING"),
-    ("speed", "ERR_SPEED"), ("progress", "ERR_PROGRESS"))
-"""The ``info`` keys :meth:`RobotBatch.infos` reads from the step's errors row, by slot."""
-
-
 def engine_view(env: Any) -> dict[str, Any]:
     """What the runtime needs of an env's engine beyond its kernel module: the settings
     row it was made with and the names of its entries, the measured quantities whose
-    noise is set, the length of its quantities (errors) row and which of them are
-    ``info`` keys, the step's scratch length before the model's constants, and the
-    terms' settings (``q``). The one place that reads the engine's Python side
-    (``diffdrive_gym.engine``)."""
-    from diffdrive_gym.engine import slots
-    from diffdrive_gym.engine.assemble import q_values
-    from diffdrive_gym.engine.step import WORK_LENGTH
-    from diffdrive_gym.tasks.tracking.task import NOISE_QUANTITIES
+    noise is set, the length of its quantities row and which of them are ``info`` keys,
+    the step's scratch length before the model's constants, and the terms' settings
+    (``q``). The one place that reads the engine's Python side (``diffdrive_gym.engine``)."""
+    from diffdrive_gym.engine.assemble import term_settings_values
+    from diffdrive_gym.engine.step import work_length
 
     inner = env.unwrapped
-    batch = inner.batch
-    return {"settings": batch.settings[0].tolist(), "setting_names": list(slots.SETTING_NAMES),
-            "noise_quantities": list(NOISE_QUANTITIES), "n_quantities": slots.N_ERRORS,
-            "info_quantities": [[key, getattr(slots, slot)] for key, slot in INFO_QUANTITIES],
-            "work_length": WORK_LENGTH,  # the runtime adds its model's N_CONSTANTS
-            "q": q_values(inner.task, batch.kernels.layout).tolist()}
+    batch, task = inner.batch, inner.task
+    n_quantities = batch.kernels.module.N_QUANTITIES
+    return {"settings": batch.settings[0].tolist(), "setting_names": list(task.setting_names()),
+            "noise_quantities": list(task.noise_units()), "n_quantities": n_quantities,
+            "info_quantities": [[name, k] for name, k in batch._info_slots],
+            "work_length": work_length(n_quantities, 0),  # + its model's N_CONSTANTS
+            "q": term_settings_values(task, batch.kernels.term_settings_index).tolist()}
 
 
 def _task_settings(task: Any) -> dict[str, Any]:
@@ -158,7 +150,7 @@ def _geometries(env: Any) -> tuple[dict[str, Any], str]:
     for name, option in options.items():
         row = task.new_geometry(rng, task.check_options(option))
         geometries[name] = {"packed": packed_row(row),
-                            "drawing": drawing_shapes(task.drawing(row))}
+                            "drawing": drawing_shapes(task.shapes(row))}
     return geometries, next(iter(geometries))
 
 
@@ -203,7 +195,7 @@ def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
     geometries, default = _geometries(env)
     spec = {
         "id": env_id, "task_class": type(task).__name__, "agent_family": type(task).__name__,
-        "reference": task.reference.name, "max_episode_steps": env.spec.max_episode_steps,
+        "reference": task.geometry.name, "max_episode_steps": env.spec.max_episode_steps,
         "kernels": keys, "task": _task_settings(task), **engine_view(env),
         "observation_names": list(inner.observation_names),
         "reward_names": list(inner.reward_names),

@@ -204,7 +204,7 @@ class RecordEpisodes(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         inner = _inner(self.env)
         self._current = _Builder(self.label, self.case, _env_id(self.env), inner.task.control_dt,
-                                 drawing_shapes(inner.task.drawing(inner.batch.geometry[0])),
+                                 drawing_shapes(inner.task.shapes(inner.batch.geometry[0])),
                                  robot_shape(inner.params), info, self._wheels())
         return obs, info
 
@@ -252,7 +252,7 @@ class RecordVectorEpisodes(VectorWrapper):
         inner = _inner(self.env)
         self._current[j] = _Builder(
             self.label, self.case, _env_id(self.env), inner.task.control_dt,
-            drawing_shapes(inner.batch.tasks[j].drawing(inner.batch.geometry[j])),
+            drawing_shapes(inner.batch.tasks[j].shapes(inner.batch.geometry[j])),
             robot_shape(inner.params), _row_info(info, j), self._wheels(j))
 
     def _keep(self, j: int, terminated: bool = False, truncated: bool = False) -> None:

@@ -41,47 +41,38 @@ def float32_base64(values: Any) -> str:
 
 # Drawing -------------------------------------------------------------------------------
 
-SHAPE_WRITERS: dict[str, Callable[[Mapping[str, Any]], dict[str, Any]]] = {}
-"""drawing key -> the writer of its shape for ``draw.js`` (``SHAPES`` there draws each
-kind): a task that draws something new adds a writer here and a drawer there."""
+def _line(shape: Any) -> dict[str, Any]:
+    return {"shape": "line", "point": [float(v) for v in shape.point],
+            "heading": float(shape.heading)}
 
 
-def _shape(key: str) -> Callable:
-    def register(writer: Callable) -> Callable:
-        SHAPE_WRITERS[key] = writer
-        return writer
-    return register
-
-
-@_shape("line_point")
-def _line(drawing: Mapping[str, Any]) -> dict[str, Any]:
-    x, y = (float(v) for v in drawing["line_point"])
-    return {"shape": "line", "point": [x, y], "heading": float(drawing["line_heading"])}
-
-
-@_shape("path_points")
-def _path(drawing: Mapping[str, Any]) -> dict[str, Any]:
-    points = np.asarray(drawing["path_points"], dtype=np.float64)
+def _polyline(shape: Any) -> dict[str, Any]:
+    points = np.asarray(shape.points, dtype=np.float64)
     return {"shape": "polyline", "points": float64_base64(points.ravel()),
             "closed": bool(np.allclose(points[0], points[-1], atol=0.2))}
 
 
-_DRAWN_WITH = {"line_heading": "line_point"}
-"""Keys drawn by another key's shape."""
+def _pose(shape: Any) -> dict[str, Any]:
+    return {"shape": "pose", "pose": [shape.x, shape.y, shape.theta], "radius": shape.radius}
 
 
-def drawing_shapes(drawing: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The shapes ``draw.js`` draws for a task's ``drawing(geometry)`` keywords; a key
-    with no writer raises ValueError naming it."""
-    shapes = []
-    for key in drawing:
-        if key in _DRAWN_WITH:
-            continue
-        if key not in SHAPE_WRITERS:
-            raise ValueError(f"the page cannot draw {key!r}: add a writer to "
+SHAPE_WRITERS: dict[str, Callable[[Any], dict[str, Any]]] = {
+    "DirectedLine": _line, "Polyline": _polyline, "PoseMarker": _pose}
+"""Shape class name (:mod:`diffdrive_gym.engine.shapes`) -> the writer of its JSON for
+``draw.js`` (``SHAPES`` there draws each kind): a new kind of shape is one entry in each."""
+
+
+def drawing_shapes(shapes: Any) -> list[dict[str, Any]]:
+    """The JSON ``draw.js`` draws for a task's ``shapes(geometry)``; a kind with no
+    writer raises ValueError naming it."""
+    out = []
+    for shape in shapes:
+        kind = type(shape).__name__
+        if kind not in SHAPE_WRITERS:
+            raise ValueError(f"the page cannot draw a {kind}: add a writer to "
                              "diffdrive_gym.render.web.SHAPE_WRITERS and its shape to draw.js")
-        shapes.append(SHAPE_WRITERS[key](drawing))
-    return shapes
+        out.append(SHAPE_WRITERS[kind](shape))
+    return out
 
 
 def robot_shape(params: Any) -> dict[str, float]:
