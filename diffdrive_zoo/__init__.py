@@ -19,5 +19,6 @@ PROGRAMS: dict[str, str] = {
     "train-rllib": "diffdrive_zoo.train_rllib",
     "tune-rllib": "diffdrive_zoo.tune_rllib",
     "results": "diffdrive_zoo.results",
+    "web": "diffdrive_zoo.web",
 }
 """``diffdrive-zoo <name>`` -> the module whose ``main(argv)`` runs it."""

@@ -119,5 +119,5 @@ pygments_style = "sphinx"
 pygments_dark_style = "monokai"
 
 # The live browser page: "module:function" writing the offline page into a directory
-# (see _ext/livedemo.py); None until the package has it.
-live_demo_writer = None
+# (see _ext/livedemo.py).
+live_demo_writer = "diffdrive_zoo.web:write_site"

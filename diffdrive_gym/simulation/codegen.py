@@ -30,6 +30,8 @@ debugging a kernel with ordinary tools or checking the compiled one against it.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import importlib.util
 import inspect
 import shutil
@@ -166,6 +168,138 @@ def _hoist_constants(expr, parameters: frozenset, table: dict):
     return expr.func(*[_hoist_constants(a, parameters, table) for a in expr.args])
 
 
+@dataclasses.dataclass(frozen=True)
+class ModelCode:
+    """The model's right-hand side prepared once for every printer (numba, C, JavaScript).
+
+    Every parameter-only subexpression is hoisted into a per-robot constants vector ``c``
+    (``_hoist_constants``); the hoisted expressions and the state-dependent rest are
+    each common-subexpression eliminated (``sympy.cse``). A printer writes two functions:
+
+    - constants(p, c): the parameters (``layout.PARAMETER_NAMES``), then
+      ``constant_subs`` (a<n> = ...), then c[k] = ``constant_values[k]`` for the hoisted
+      symbols ``hoisted[k]`` (k<n>), then c[len(hoisted) + k] = ``passed[k]``;
+    - rhs(s, v, c, out): the states and inputs, the ``constant_symbols`` from c, then
+      ``subs`` (e<n> = ...), then out[k] = ``derivatives[k]`` in state order.
+
+    Attributes:
+        states, inputs, parameters: the model's symbols in layout order.
+        constant_subs, constant_values, hoisted, passed, subs, derivatives: as above.
+    """
+
+    states: tuple
+    inputs: tuple
+    parameters: tuple
+    constant_subs: tuple
+    constant_values: tuple
+    hoisted: tuple
+    passed: tuple
+    subs: tuple
+    derivatives: tuple
+
+    @property
+    def constant_symbols(self) -> tuple:
+        """The symbols held in c, in order: the hoisted ones, then the passed parameters."""
+        return (*self.hoisted, *self.passed)
+
+    @property
+    def n_constants(self) -> int:
+        """Length of the constants vector c."""
+        return len(self.constant_symbols)
+
+    @property
+    def rhs_symbols(self) -> set:
+        """The symbols the state-dependent part reads."""
+        return set().union(*(e.free_symbols for e in [*self.derivatives,
+                                                      *(e for _, e in self.subs)]))
+
+    @property
+    def constants_symbols(self) -> set:
+        """The parameter symbols the constants part reads."""
+        return set().union(*(e.free_symbols for e in [*self.constant_values,
+                                                      *(e for _, e in self.constant_subs)]),
+                           set(self.passed))
+
+
+@functools.lru_cache(maxsize=4)
+def model_code(hub_force: str) -> ModelCode:
+    """Hoist and cse the model's right-hand side for ``hub_force`` (imports sympy): the one
+    sympy -> code pipeline behind the numba kernels, the C header and the JavaScript."""
+    import sympy as sp
+
+    from diffdrive_gym.simulation.model import derive
+
+    model = derive(check_hub_force(hub_force))
+    parameters = frozenset(model.parameters)
+    table: dict = {}
+    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
+    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
+    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
+    # Parameters that the state-dependent part uses as they are ride along in c.
+    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
+    passed = sorted(used & parameters, key=model.parameters.index)
+    return ModelCode(tuple(model.states), tuple(model.inputs), tuple(model.parameters),
+                     tuple(const_subs), tuple(const_exprs), tuple(table.values()),
+                     tuple(passed), tuple(subs), tuple(reduced))
+
+
+@dataclasses.dataclass(frozen=True)
+class PrintedModel:
+    """:class:`ModelCode` printed by one sympy printer: what every target's two functions
+    hold, leaving only the syntax (declarations, array names) to the target.
+
+    Attributes:
+        parameters: (name, index in p) the constants function reads.
+        constant_subs: (a<n>, printed expression).
+        constants: (index in c, printed value, what it holds: "k<n>" or the parameter).
+        states, inputs: (name, index in s / v) the rhs reads.
+        loaded: (symbol, index in c) the rhs reads from c.
+        subs: (e<n>, printed expression).
+        derivatives: (state index, printed expression), in state order.
+        n_hoisted, n_constants: hoisted symbols, length of c.
+    """
+
+    parameters: tuple[tuple[str, int], ...]
+    constant_subs: tuple[tuple[str, str], ...]
+    constants: tuple[tuple[int, str, str], ...]
+    states: tuple[tuple[str, int], ...]
+    inputs: tuple[tuple[str, int], ...]
+    loaded: tuple[tuple[str, int], ...]
+    subs: tuple[tuple[str, str], ...]
+    derivatives: tuple[tuple[int, str], ...]
+    n_hoisted: int
+    n_constants: int
+
+
+def printed_model(hub_force: str, printer, only_used: bool) -> PrintedModel:
+    """The model for ``hub_force`` printed by ``printer`` (a sympy code printer); with
+    ``only_used``, the inputs each function does not read are left out."""
+    code = model_code(hub_force)
+    rhs_used, constants_used = code.rhs_symbols, code.constants_symbols
+
+    def keep(symbol, used: set) -> bool:
+        return not only_used or symbol in used
+
+    n_hoisted = len(code.hoisted)
+    return PrintedModel(
+        parameters=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(PARAMETER_NAMES, code.parameters, strict=True)) if keep(symbol, constants_used)),
+        constant_subs=tuple((str(a), printer.doprint(e)) for a, e in code.constant_subs),
+        constants=(*((k, printer.doprint(e), str(symbol)) for k, (e, symbol) in enumerate(
+            zip(code.constant_values, code.hoisted, strict=True))),
+            *((n_hoisted + k, str(symbol), f"{symbol} as it is")
+              for k, symbol in enumerate(code.passed))),
+        states=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(STATE_NAMES, code.states, strict=True)) if keep(symbol, rhs_used)),
+        inputs=tuple((name, k) for k, (name, symbol) in enumerate(
+            zip(INPUT_NAMES, code.inputs, strict=True)) if keep(symbol, rhs_used)),
+        loaded=tuple((str(symbol), k) for k, symbol in enumerate(code.constant_symbols)
+                     if keep(symbol, rhs_used)),
+        subs=tuple((str(e_k), printer.doprint(e)) for e_k, e in code.subs),
+        derivatives=tuple((k, printer.doprint(e)) for k, e in enumerate(code.derivatives)),
+        n_hoisted=n_hoisted, n_constants=code.n_constants)
+
+
 def kernel_source(hub_force: str) -> tuple[str, int]:
     """Python source of ``constants(p, c)`` and ``rhs(s, v, c, out)``, and len(c).
 
@@ -174,36 +308,20 @@ def kernel_source(hub_force: str) -> tuple[str, int]:
     Shapes: p (11,) parameters, c (n_constants,), s (9,) state, v (2,) volts,
     out (9,) written with the state derivative.
     """
-    import sympy as sp
     from sympy.printing.pycode import PythonCodePrinter
 
-    from diffdrive_gym.simulation.model import derive
-
-    model = derive(hub_force)
-    parameters = frozenset(model.parameters)
-    table: dict = {}
-    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
-    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
-    # Parameters that the state-dependent part uses as they are ride along in c.
-    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
-    passed = sorted(used & parameters, key=model.parameters.index)
-    constant_symbols = [*table.values(), *passed]
-
+    m = printed_model(hub_force, PythonCodePrinter({"fully_qualified_modules": True}), False)
     lines = ["@kernel()", "def constants(p, c):"]
-    lines += [f"    {name} = p[{_index_name('P_', k)}]" for k, name in enumerate(PARAMETER_NAMES)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in const_subs]
-    lines += [f"    c[{k}] = {printer.doprint(e)}" for k, e in enumerate(const_exprs)]
-    lines += [f"    c[{len(table) + k}] = {symbol}" for k, symbol in enumerate(passed)]
+    lines += [f"    {name} = p[{_index_name('P_', k)}]" for name, k in m.parameters]
+    lines += [f"    {symbol} = {text}" for symbol, text in m.constant_subs]
+    lines += [f"    c[{k}] = {text}" for k, text, _ in m.constants]
     lines += ["", "", "@kernel()", "def rhs(s, v, c, out):"]
-    lines += [f"    {name} = s[{_index_name('S_', k)}]" for k, name in enumerate(STATE_NAMES)]
-    lines += [f"    {name} = v[{_index_name('V_', k)}]" for k, name in enumerate(INPUT_NAMES)]
-    lines += [f"    {symbol} = c[{k}]" for k, symbol in enumerate(constant_symbols)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in subs]
-    lines += [f"    out[{_index_name('S_', k)}] = {printer.doprint(e)}"
-              for k, e in enumerate(reduced)]
-    return "\n".join(lines) + "\n", len(constant_symbols)
+    lines += [f"    {name} = s[{_index_name('S_', k)}]" for name, k in m.states]
+    lines += [f"    {name} = v[{_index_name('V_', k)}]" for name, k in m.inputs]
+    lines += [f"    {symbol} = c[{k}]" for symbol, k in m.loaded]
+    lines += [f"    {symbol} = {text}" for symbol, text in m.subs]
+    lines += [f"    out[{_index_name('S_', k)}] = {text}" for k, text in m.derivatives]
+    return "\n".join(lines) + "\n", m.n_constants
 
 
 def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
@@ -321,15 +439,27 @@ def plain_kernels(
 ) -> ModuleType:
     """The same module as :func:`load_kernels` builds, run as plain Python (no numba):
     slow, but every kernel can be stepped through in a debugger."""
-    path, module_name, sources, block = _module_path(hub_force, functions,
-                                                     dict(constants or {}))
+    path, module_name, _, _ = _module_path(hub_force, functions, dict(constants or {}))
+    text = module_text(hub_force, functions, constants)
+    module = ModuleType(f"{module_name}_plain")
+    module.PLAIN = True
+    exec(compile(text, str(path), "exec"), module.__dict__)
+    return module
+
+
+def module_text(
+    hub_force: str,
+    functions: Sequence[Callable | str],
+    constants: Mapping[str, int | float] | None = None,
+) -> str:
+    """The text of the module :func:`load_kernels` compiles for these inputs (written to
+    the cache if missing): what another target, such as the browser's JavaScript
+    (:mod:`diffdrive_gym.export.kernel_js`), translates."""
+    path, _, sources, block = _module_path(hub_force, functions, dict(constants or {}))
     cache.private_cache_dir()
     with cache.build_lock(path):
         _ensure_written(path, hub_force, block, sources)
-    module = ModuleType(f"{module_name}_plain")
-    module.PLAIN = True
-    exec(compile(cache.read_checksummed(path), str(path), "exec"), module.__dict__)
-    return module
+    return cache.read_checksummed(path).decode()
 
 
 def clear_cache() -> None:
