@@ -167,3 +167,17 @@ def test_an_optional_term_is_fixed_when_the_env_is_made() -> None:
     env.action_rate_weight = 0.25
     _, reward, *_, info = env.step(np.array([0.1, 0.9], np.float32))
     assert info["reward_action_rate"] > 0.0
+
+
+@pytest.mark.parametrize("env_id", sorted(i for i in gym.registry if i.startswith("DiffDrive")))
+def test_every_tasks_agent_decoder_pickles(env_id: str) -> None:
+    """Agents hold their task's decoder; a checkpoint pickles the training env with the
+    agents inside it (the residual's LQRs), so a decoder must pickle and decode alike."""
+    import pickle
+
+    env = gym.make(env_id)
+    inner = env.unwrapped
+    decode = inner.task.decoder(inner.params)
+    obs, _ = env.reset(seed=0)
+    again = pickle.loads(pickle.dumps(decode))
+    assert repr(again(obs)) == repr(decode(obs))

@@ -158,6 +158,7 @@ def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
                       "        length: 2\n")
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # the checkpoints must pickle the env
 def test_training_records_the_residual_and_the_agent_runs_the_lqr(residual_run: Path) -> None:
     """The metadata names the LQR and the scale; PPOAgent on the plain env acts as SB3
     does on the wrapped, normalised env, step by step over two seeded episodes."""

@@ -48,15 +48,25 @@ def _pose(vector: np.ndarray) -> np.ndarray:
                      math.atan2(vector[3], vector[2])])
 
 
-def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bool
-                 ) -> Callable[[Any], GoalMeasurement]:
+@dataclasses.dataclass(frozen=True)
+class GoalDecoder:
     """``decode(obs) -> GoalMeasurement`` for the parking task's observation: a Dict with
     ``observation``, ``achieved_goal``, ``desired_goal`` (``flat`` False), or the flat
-    array (``terms``: the observation terms, the goal ones last)."""
-    terms = tuple(terms)
-    n_own = len(terms) - (4 if flat else 2 * GOAL_SIZE)
+    array (a plain object, so agents that hold one pickle).
 
-    def decode(obs: Any) -> GoalMeasurement:
+    Attributes:
+        terms: the observation terms, the goal ones last.
+        wheel_radius: m, the nominal robot's wheel radius.
+        flat: whether observations are the flat array (``DiffDriveParkingFlat-v0``).
+    """
+
+    terms: tuple[ObservationTerm, ...]
+    wheel_radius: float
+    flat: bool
+
+    def __call__(self, obs: Any) -> GoalMeasurement:
+        terms, flat, wheel_radius = self.terms, self.flat, self.wheel_radius
+        n_own = len(terms) - (4 if flat else 2 * GOAL_SIZE)
         if flat:
             row = check_observation(obs, len(terms))
             own, pose, goal = row[:n_own], None, None
@@ -87,4 +97,10 @@ def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bo
                                       values["previous_action_2"]]),
             pose=pose, goal=goal, values=values)
 
-    return decode
+
+def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bool
+                 ) -> Callable[[Any], GoalMeasurement]:
+    """``decode(obs) -> GoalMeasurement`` for the parking task's observation: a Dict with
+    ``observation``, ``achieved_goal``, ``desired_goal`` (``flat`` False), or the flat
+    array (``terms``: the observation terms, the goal ones last)."""
+    return GoalDecoder(tuple(terms), float(wheel_radius), bool(flat))

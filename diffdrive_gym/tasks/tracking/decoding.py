@@ -42,21 +42,38 @@ class TrackingMeasurement:
     curvature_preview: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def tracking_decoder(terms: Sequence[ObservationTerm], v_ref: float, wheel_radius: float,
-                     preview: Sequence[tuple[str, float]] = ()
-                     ) -> Callable[[np.ndarray], TrackingMeasurement]:
-    """``decode(obs) -> TrackingMeasurement`` for a tracking task's observation terms;
-    ``preview``: (observation name, m ahead) of the curvature readings, if any."""
-    terms = tuple(terms)
-    index = {term.name: k for k, term in enumerate(terms)}
-    present = [(name, ahead) for name, ahead in preview if name in index]
+@dataclasses.dataclass(frozen=True)
+class TrackingDecoder:
+    """``decode(obs) -> TrackingMeasurement`` for a tracking task's observation terms
+    (a plain object, so agents that hold one pickle, e.g. inside a checkpointed env).
 
-    def decode(obs: np.ndarray) -> TrackingMeasurement:
+    Attributes:
+        terms: the task's observation terms, in observation order.
+        v_ref: m/s, the task's target speed (the speed and wheel-rate scales).
+        wheel_radius: m, the nominal robot's wheel radius.
+        preview: (observation name, m ahead) of the curvature readings, if any.
+    """
+
+    terms: tuple[ObservationTerm, ...]
+    v_ref: float
+    wheel_radius: float
+    preview: tuple[tuple[str, float], ...] = ()
+    index: dict[str, int] = dataclasses.field(init=False, repr=False, compare=False)
+    """Observation name -> its index (derived from ``terms``)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "index", {term.name: k for k, term in enumerate(self.terms)})
+
+    def __call__(self, obs: np.ndarray) -> TrackingMeasurement:
+        terms = self.terms
         o = check_observation(obs, len(terms))
         values = {}
         for k, term in enumerate(terms):
             if term.decode is not None:
-                values[term.name] = term.decode(o[k], term.params, v_ref, wheel_radius)
+                values[term.name] = term.decode(o[k], term.params, self.v_ref,
+                                                self.wheel_radius)
+        index = self.index
+        present = [(name, ahead) for name, ahead in self.preview if name in index]
         curvatures = None
         if present:
             distances, readings = zip(*((d, values[name]) for name, d in present), strict=True)
@@ -76,4 +93,11 @@ def tracking_decoder(terms: Sequence[ObservationTerm], v_ref: float, wheel_radiu
             curvature_preview=curvatures,
         )
 
-    return decode
+
+def tracking_decoder(terms: Sequence[ObservationTerm], v_ref: float, wheel_radius: float,
+                     preview: Sequence[tuple[str, float]] = ()
+                     ) -> Callable[[np.ndarray], TrackingMeasurement]:
+    """``decode(obs) -> TrackingMeasurement`` for a tracking task's observation terms;
+    ``preview``: (observation name, m ahead) of the curvature readings, if any."""
+    return TrackingDecoder(tuple(terms), float(v_ref), float(wheel_radius),
+                           tuple((str(name), float(ahead)) for name, ahead in preview))
