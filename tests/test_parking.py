@@ -405,18 +405,18 @@ def test_the_sb3_adapter_takes_dict_observations() -> None:
 
 def test_the_goal_is_drawn_where_it_is() -> None:
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    from diffdrive_gym.render import renderer
+    from diffdrive_gym.render import palette
 
     env = gym.make(ENV_ID, render_mode="rgb_array")
     env.reset(seed=0, options={"goal": (1.0, 0.0, 0.0), "initial_pose": (0.0, 0.0, 0.0)})
     frame = env.render()
-    goal = np.all(np.abs(frame.astype(int) - np.array(renderer.GOAL_COLOUR)) <= 6, axis=2)
+    goal = np.all(np.abs(frame.astype(int) - np.array(palette.GOAL_COLOUR)) <= 6, axis=2)
     rows, cols = np.nonzero(goal)
     assert rows.size > 30
     assert abs(np.median(rows) - 200) <= 4  # on the robot's row
     assert 300 + 80 - 8 <= cols.min() <= 300 + 80 + 2  # 1 m = 80 px to the right
     env.reset(seed=0, options={"goal": (20.0, 0.0, 0.0), "initial_pose": (0.0, 0.0, 0.0)})
-    far = np.all(np.abs(env.render().astype(int) - np.array(renderer.GOAL_COLOUR)) <= 6,
+    far = np.all(np.abs(env.render().astype(int) - np.array(palette.GOAL_COLOUR)) <= 6,
                  axis=2)
     assert 0 < far.sum() < 600 and np.nonzero(far)[1].min() > 400  # a pointer at the edge
 

@@ -18,7 +18,7 @@ from gymnasium.error import DependencyNotInstalled  # noqa: E402
 
 from diffdrive_gym.engine.shapes import DirectedLine, Reading  # noqa: E402
 from diffdrive_gym.render import Renderer, Window, tile_frames  # noqa: E402
-from diffdrive_gym.render import renderer as render  # noqa: E402
+from diffdrive_gym.render import palette as render  # noqa: E402
 
 W, R = 0.6, 0.15  # m, the post's half wheel base and wheel radius
 PPM = 80.0  # pixels per metre (the default)
@@ -135,6 +135,15 @@ def test_the_readout_shows_the_numbers(renderer):
     b = draw(renderer, speed=2.5, time=0.5, title="env 0")
     rows, cols = np.nonzero(np.any(a != b, axis=2))
     assert rows.size > 0 and rows.max() < 120 and cols.max() < 250  # only in the panel
+
+
+def test_a_frame_without_readout_has_no_panel(renderer):
+    bare = renderer.draw((0.0, 0.0, 0.0), (0.0, 0.0), [DirectedLine((0.0, 0.0), 0.0)])
+    renderer.reset()
+    panel = draw(renderer)
+    rows, cols = np.nonzero(np.any(bare != panel, axis=2))
+    assert rows.size > 0 and rows.max() < 120 and cols.max() < 250  # only the panel differs
+    assert near(bare[:60, :60], render.PANEL_EDGE, tolerance=1).sum() == 0
 
 
 def test_without_fonts_there_is_no_text_but_no_crash(monkeypatch):

@@ -26,7 +26,7 @@ from agents import make_agent
 from diffdrive_gym import simulate
 from diffdrive_gym.export.wasm import wasm_source
 from diffdrive_gym.export.web import page_paths
-from diffdrive_gym.render import renderer
+from diffdrive_gym.render import palette
 from diffdrive_gym.render.browser import console_errors, network_requests
 from diffdrive_zoo.reproduce_post import EXPERIMENTS
 from diffdrive_zoo.web import SITE_FILES
@@ -178,10 +178,10 @@ def test_screenshot_shows_robot_and_line(page, tmp_path):
                         "diffdrive.page.reset();")
     pixels = canvas_pixels(page)
     assert pixels.shape[0] > 300 and pixels.shape[1] > 500
-    assert near(pixels, renderer.LINE_COLOUR) > 500  # the line across the view
-    assert near(pixels, renderer.BODY_COLOUR) > 1000  # the robot's body
-    assert near(pixels, renderer.WHEEL_COLOUR, 20) > 50  # its wheels
-    assert near(pixels, renderer.BACKGROUND, 3) > 0.5 * pixels.shape[0] * pixels.shape[1]
+    assert near(pixels, palette.LINE_COLOUR) > 500  # the line across the view
+    assert near(pixels, palette.BODY_COLOUR) > 1000  # the robot's body
+    assert near(pixels, palette.WHEEL_COLOUR, 20) > 50  # its wheels
+    assert near(pixels, palette.BACKGROUND, 3) > 0.5 * pixels.shape[0] * pixels.shape[1]
 
 
 def test_page_keeps_up_with_the_wall_clock(page):

@@ -88,9 +88,9 @@ _PALETTE = {"background": "BACKGROUND", "grid": "GRID_COLOUR", "line": "LINE_COL
 
 def layout_palette() -> dict[str, list[int]]:
     """The renderer's colours (RGB), so the pages draw as ``render_mode="rgb_array"`` does."""
-    from diffdrive_gym.render import renderer
+    from diffdrive_gym.render import palette
 
-    return {key: list(getattr(renderer, name)) for key, name in _PALETTE.items()}
+    return {key: list(getattr(palette, name)) for key, name in _PALETTE.items()}
 
 
 def write_files(out_dir: str | Path, files: Mapping[str, str | bytes],
