@@ -40,7 +40,7 @@ from diffdrive_gym.render.window import Window, bounded_positive, import_pygame
 from diffdrive_gym.render.world import DRAWABLE_SHAPES, draw_grid, draw_shape, draw_trail
 from diffdrive_gym.validation import positive_integer
 
-__all__ = ["RENDER_MODES", "Renderer", "Window", "tile_frames"]
+__all__ = ["RENDER_MODES", "Renderer"]
 
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
 

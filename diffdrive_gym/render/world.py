@@ -1,7 +1,8 @@
 """What is drawn in the world under the robot, on the supersampled canvas: the metre grid,
 the task's shapes (:mod:`diffdrive_gym.engine.shapes`) and the trail of Cw.
 
-Each function takes pygame, the canvas (a pygame Surface) and the :class:`View`; sizes in
+Each function takes pygame, the canvas (a pygame Surface) and the view
+(:class:`~diffdrive_gym.render.view.View`); sizes in
 pixels are frame pixels times ``view.supersample``.
 """
 
