@@ -39,14 +39,19 @@ AGENTS: dict[str, tuple[str, str]] = {
     "pid": ("agents.pid", "PIDAgent"),
     "lqr": ("agents.lqr", "LQRAgent"),
     "pure_pursuit": ("agents.pure_pursuit", "PurePursuitAgent"),
+    "move_to_pose": ("agents.move_to_pose", "MoveToPoseAgent"),  # the parking task
     "ppo": ("agents.ppo", "PPOAgent"),
     "rllib": ("agents.rllib", "RLlibAgent"),  # needs ray (the rllib venv) and checkpoint=
 }
 """Agent name -> (module, class), imported lazily."""
 OPTIONAL_AGENTS: tuple[str, ...] = ("rllib",)
 """Agents that need more than an env: an extra install (ray) and a checkpoint."""
-AGENT_NAMES: tuple[str, ...] = tuple(name for name in AGENTS if name not in OPTIONAL_AGENTS)
-"""The agents ``make_agent(name)`` builds from the env's settings alone."""
+PARKING_AGENTS: tuple[str, ...] = ("move_to_pose",)
+"""The agents of the parking task (a goal task): they need ``env=`` a parking env."""
+AGENT_NAMES: tuple[str, ...] = tuple(name for name in AGENTS
+                                     if name not in (*OPTIONAL_AGENTS, *PARKING_AGENTS))
+"""The agents of the tracking tasks that ``make_agent(name)`` builds from the env's
+settings alone (without an env: the default line env's)."""
 
 
 EXTRAS: dict[str, str] = {
@@ -111,5 +116,5 @@ def make_agent(name: str, env: Any = None, **kwargs: Any) -> Agent:
         return cls(env, **kwargs)
 
 
-__all__ = ["AGENT_NAMES", "EXTRAS", "OPTIONAL_AGENTS", "Agent", "MissingExtraError",
-           "agent_class", "extra_needed_by", "make_agent"]
+__all__ = ["AGENT_NAMES", "EXTRAS", "OPTIONAL_AGENTS", "PARKING_AGENTS", "Agent",
+           "MissingExtraError", "agent_class", "extra_needed_by", "make_agent"]
