@@ -74,17 +74,25 @@ def _poses(vectors: np.ndarray) -> np.ndarray:
                      np.arctan2(vectors[:, 3], vectors[:, 2])], axis=1)
 
 
-def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bool
-                 ) -> Callable[[Any], GoalMeasurement]:
-    """``decode(obs) -> GoalMeasurement`` for the parking task's observation: the Dict of
+@dataclasses.dataclass(frozen=True)
+class GoalDecoder:
+    """``decode(obs) -> GoalMeasurement`` for the parking task's observation: a Dict with
     ``observation``, ``achieved_goal``, ``desired_goal`` (``flat`` False), or the flat
-    array, one observation or a batch (``terms``: the observation terms, the goal ones
-    last). A single observation is decoded as a batch of one, so one observation and
-    the same row of a batch decode to the same numbers, bit for bit."""
-    terms = tuple(terms)
-    n_own = len(terms) - (4 if flat else 2 * GOAL_SIZE)
+    array (a plain object, so agents that hold one pickle).
 
-    def decode(obs: Any) -> GoalMeasurement:
+    Attributes:
+        terms: the observation terms, the goal ones last.
+        wheel_radius: m, the nominal robot's wheel radius.
+        flat: whether observations are the flat array (``DiffDriveParkingFlat-v0``).
+    """
+
+    terms: tuple[ObservationTerm, ...]
+    wheel_radius: float
+    flat: bool
+
+    def __call__(self, obs: Any) -> GoalMeasurement:
+        terms, flat, wheel_radius = self.terms, self.flat, self.wheel_radius
+        n_own = len(terms) - (4 if flat else 2 * GOAL_SIZE)
         if flat:
             rows, single = _rows("obs", obs, len(terms))
             own, pose, goal = rows[:, :n_own], None, None
@@ -119,7 +127,13 @@ def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bo
             pose=pose, goal=goal, values=values)
         return first_row(m) if single else m
 
-    return decode
+
+def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bool
+                 ) -> Callable[[Any], GoalMeasurement]:
+    """``decode(obs) -> GoalMeasurement`` for the parking task's observation: a Dict with
+    ``observation``, ``achieved_goal``, ``desired_goal`` (``flat`` False), or the flat
+    array (``terms``: the observation terms, the goal ones last)."""
+    return GoalDecoder(tuple(terms), float(wheel_radius), bool(flat))
 
 
 def first_row(m: GoalMeasurement) -> GoalMeasurement:
