@@ -2,9 +2,9 @@
  *
  * Each agent is act() of its Python class, line by line (agents/open_loop.py, pid.py,
  * lqr.py, ppo.py with agents/residual.py and the command history of
- * diffdrive_gym/integrations/command_history.py), with every number (gains, LQR design,
- * network weights, VecNormalize statistics) taken from the Python agent built for the
- * same env (agents/export/javascript.py). float32 values are rounded where numpy rounds
+ * diffdrive_gym/integrations/command_history.py; move_to_pose.py for the parking task),
+ * with every number (gains, LQR design, network weights, VecNormalize statistics) taken
+ * from the Python agent built for the same env (agents/export/javascript.py). float32 values are rounded where numpy rounds
  * them (Math.fround). Built by diffdrive.makeAgent(name, env) for a diffdrive.Env.
  */
 (function (global) {
@@ -30,20 +30,37 @@ const clip = (x, lo, hi) => Math.min(Math.max(x, lo), hi);
 
 /* ------------------------------------------------------------------ shared parts */
 
+/** The observation terms' decoders (diffdrive_gym.engine.terms), by name:
+ * decode(value, params, speed_scale, r). */
+const DECODE = {
+    scaled: (o, params) => o * params.scale,
+    unscaled: (o) => o,
+    relative_speed: (o, params, speedScale) => (1.0 + o) * speedScale,
+    wheel_rate: (o, params, speedScale, r) => o * (speedScale / r),
+    wheel_rate_per_scale: (o, params, speedScale, r) => o * (params.scale / r),
+};
+
+/** Each term of `terms` with a decoder, decoded from obs[k]: name -> SI value. */
+function decodeValues(obs, terms, speedScale, r) {
+    const values = {};
+    terms.forEach((term, k) => {
+        if (term.decode !== null) values[term.name] = DECODE[term.decode](obs[k], term.params, speedScale, r);
+    });
+    return values;
+}
+
+function finiteRow(name, row, n) {
+    if (!row || row.length !== n || !Array.prototype.every.call(row, Number.isFinite)) {
+        fail(`${name} must be ${n} finite numbers`);
+    }
+}
+
 /** agents.base.decode: the observation in SI units, term by term. */
 function decode(obs, settings) {
-    if (!obs || obs.length !== settings.decoders.length || !Array.prototype.every.call(obs, Number.isFinite)) {
-        fail(`obs must be the single env's observation, ${settings.decoders.length} finite numbers`);
-    }
-    const values = {}, index = {};
-    settings.decoders.forEach((term, k) => {
-        index[term.name] = k;
-        const o = obs[k];
-        if (term.decode === "scaled") values[term.name] = o * term.params.scale;
-        else if (term.decode === "unscaled") values[term.name] = o;
-        else if (term.decode === "relative_speed") values[term.name] = (1.0 + o) * settings.v_ref;
-        else if (term.decode === "wheel_rate") values[term.name] = o * (settings.v_ref / settings.params.r);
-    });
+    finiteRow("obs (the single env's observation)", obs, settings.decoders.length);
+    const index = {};
+    settings.decoders.forEach((term, k) => { index[term.name] = k; });
+    const values = decodeValues(obs, settings.decoders, settings.v_ref, settings.params.r);
     return {
         cross_track_error: values.cross_track_error,
         heading_error: Math.atan2(obs[index.sin_heading_error], obs[index.cos_heading_error]),
@@ -54,6 +71,35 @@ function decode(obs, settings) {
         previous_action: [values.previous_action_1, values.previous_action_2],
         cross_track_integral: values.cross_track_integral,
         values,
+    };
+}
+
+/** The parking task's decoding (diffdrive_gym.tasks.parking.decoding.GoalDecoder) of
+ * one goal-env Dict observation {observation, achieved_goal, desired_goal}: the goal in
+ * the robot's frame (goal_forward, goal_left m, goal_heading rad), its own readings. */
+function decodeGoal(obs, settings) {
+    const g = settings.goal;
+    if (!obs || !obs.observation || !obs.achieved_goal || !obs.desired_goal) {
+        fail("obs must be the goal env's Dict observation (observation, achieved_goal, desired_goal)");
+    }
+    finiteRow("obs.observation", obs.observation, g.n_own);
+    finiteRow("obs.achieved_goal", obs.achieved_goal, g.goal_size);
+    finiteRow("obs.desired_goal", obs.desired_goal, g.goal_size);
+    const P = g.position_scale, a = obs.achieved_goal, d = obs.desired_goal;
+    const pose = [a[0] * P, a[1] * P, Math.atan2(a[3], a[2])];
+    const goal = [d[0] * P, d[1] * P, Math.atan2(d[3], d[2])];
+    const dx = goal[0] - pose[0], dy = goal[1] - pose[1];
+    const c = Math.cos(pose[2]), s = Math.sin(pose[2]), turn = goal[2] - pose[2];
+    const values = decodeValues(obs.observation, settings.decoders.slice(0, g.n_own), g.speed_scale,
+                                settings.params.r);
+    return {
+        goal_forward: c * dx + s * dy, goal_left: -s * dx + c * dy,
+        goal_heading: Math.atan2(Math.sin(turn), Math.cos(turn)),
+        speed: values.speed, yaw_rate: values.yaw_rate,
+        wheel_rates: [values.wheel_rate_1, values.wheel_rate_2],
+        currents: [values.current_1, values.current_2],
+        previous_action: [values.previous_action_1, values.previous_action_2],
+        pose, goal, values,
     };
 }
 
@@ -220,6 +266,11 @@ class PPO {
                  differ.map((k) => `${k}=${trained[k]}`).join(", ") + "; this env has " +
                  differ.map((k) => `${k}=${task[k]}`).join(", "));
         }
+        if (env.observation_groups) {
+            // the hook of agents/export/javascript.py shipped_policy_or_none: a goal env's
+            // policy takes the Dict; its input order is to be ported here first
+            fail(`the page's PPO agent takes a Box observation; ${env.id}'s is a Dict`);
+        }
         this.settings = spec.settings;
         this.network = new Network(policy);
         this.history = spec.command_history;
@@ -256,8 +307,84 @@ class PPO {
     }
 }
 
-const CLASSES = { open_loop: OpenLoop, pid: PID, lqr: LQR, ppo: PPO };
+/** numpy's angle wrap of agents.move_to_pose.wrap, (a + pi) % 2pi - pi (numpy's %: the
+ * remainder takes the divisor's sign). */
+function wrap(angle) {
+    const period = 2.0 * Math.PI;
+    let rest = (angle + Math.PI) % period;
+    if (rest !== 0 && rest < 0) rest += period;
+    return rest - Math.PI;
+}
+
+/** agents.move_to_pose.MoveToPoseAgent for one observation: the polar-coordinate
+ * posture law on a wheel-rate PI loop (see its docstring), its memory one row's. */
+class MoveToPose {
+    constructor(spec) {
+        this.settings = spec.settings;
+        this.gains = spec.gains;
+        this.stopDistance = spec.stop_distance;
+        this.stopHeading = spec.stop_heading;
+        this.reset();
+    }
+    reset() {
+        this.direction = 0;
+        this.aligning = false;
+        this.speed = 0.0;
+        this.integral = [0.0, 0.0];
+        this.started = false;
+    }
+    /** MoveToPoseAgent._commands: the law's speed (m/s) and yaw rate (rad/s). */
+    commands(forward, left, heading) {
+        const g = this.gains;
+        const rho = Math.hypot(forward, left);
+        let alpha = Math.atan2(left, forward);
+        if (this.direction === 0) this.direction = Math.abs(alpha) <= 0.5 * Math.PI ? 1.0 : -1.0;
+        const rear = wrap(alpha - Math.PI), limit = 0.5 * Math.PI + g.reverse_hysteresis;
+        if (this.direction > 0 && Math.abs(alpha) > limit) this.direction = -1.0;
+        if (this.direction < 0 && Math.abs(rear) > limit) this.direction = 1.0;
+        if (this.direction < 0) alpha = rear;
+        const beta = wrap(heading - alpha);
+        let speed = this.direction * g.k_rho * rho;
+        let yawRate = g.k_alpha * alpha + g.k_beta * beta;
+        this.aligning = this.aligning ? rho < 2.0 * g.align_distance : rho < g.align_distance;
+        if (this.aligning) {
+            speed = g.k_rho * forward;
+            yawRate = g.k_heading * heading;
+        }
+        const parked = rho <= this.stopDistance && Math.abs(heading) <= this.stopHeading;
+        return parked ? [0.0, 0.0] : [speed, yawRate];
+    }
+    /** MoveToPoseAgent._volts and to_action. */
+    act(obs) {
+        const g = this.gains, s = this.settings, m = decodeGoal(obs, s);
+        let [speed, yawRate] = this.commands(m.goal_forward, m.goal_left, m.goal_heading);
+        const scale = Math.max(1.0, Math.max(Math.abs(speed) / g.max_speed, Math.abs(yawRate) / g.max_yaw_rate));
+        speed /= scale;
+        yawRate /= scale;
+        const step = g.max_acceleration * s.control_dt;
+        speed = this.speed + clip(speed - this.speed, -step, step);
+        this.speed = speed;
+        const halfTrack = s.params.w * yawRate;
+        const target = [(speed + halfTrack) / s.params.r, (speed - halfTrack) / s.params.r];
+        const bound = g.max_wheel_correction / g.wheel_i, K = [s.params.K1, s.params.K2];
+        const volts = [0, 1].map((i) => {
+            const error = target[i] - m.wheel_rates[i];
+            if (this.started) this.integral[i] = clip(this.integral[i] + error * s.control_dt, -bound, bound);
+            return K[i] * (target[i] + g.wheel_p * error + g.wheel_i * this.integral[i]);
+        });
+        this.started = true;
+        return toAction(volts, s);
+    }
+}
+
+const CLASSES = { open_loop: OpenLoop, pid: PID, lqr: LQR, ppo: PPO, move_to_pose: MoveToPose };
 diffdrive.agentNames = () => Object.keys(CLASSES);
+/** The agents the page holds for env `id` (its task family's), in CLASSES' order. */
+diffdrive.agentNamesFor = (id) => {
+    const family = registry.envs[id].agent_family;
+    const held = new Set(registry.agents.filter((s) => s.family === family).map((s) => s.agent));
+    return Object.keys(CLASSES).filter((name) => held.has(name));
+};
 
 function sameNumbers(a, b) {
     return a.length === b.length && a.every((v, k) => v === b[k]);
@@ -269,12 +396,13 @@ diffdrive.makeAgent = function (name, env) {
     if (!(name in CLASSES)) fail(`unknown agent ${JSON.stringify(name)}; the page offers ${JSON.stringify(Object.keys(CLASSES))}`);
     const params = Array.from(env.params_nominal);
     const candidates = registry.agents.filter((s) => s.agent === name && s.family === env.spec.agent_family);
-    const spec = candidates.find((s) => s.hub_force === env.hub_force && s.v_ref === env.task.v_ref
+    const vRef = env.task.v_ref === undefined ? null : env.task.v_ref;  // null: no target speed
+    const spec = candidates.find((s) => s.hub_force === env.hub_force && s.v_ref === vRef
         && sameNumbers(s.params, params) && (s.env === undefined || s.env === env.id));
     if (!spec) {
         const offered = candidates.map((s) => `hub_force=${s.hub_force} v_ref=${s.v_ref} params=${JSON.stringify(s.params)}`);
         fail(`the page holds no ${name} agent for ${env.id} with hub_force=${env.hub_force}, ` +
-             `v_ref=${env.task.v_ref}, params=${JSON.stringify(params)}; it holds: ${offered.join("; ")}`);
+             `v_ref=${vRef}, params=${JSON.stringify(params)}; it holds: ${offered.join("; ")}`);
     }
     return name === "ppo" ? new PPO(spec, env) : new CLASSES[name](spec);
 };

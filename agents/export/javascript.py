@@ -12,6 +12,7 @@ actions against ``make_agent(name, env=env).act`` episode by episode.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Sequence
@@ -25,11 +26,30 @@ from diffdrive_gym.render.web import float32_base64, float64_base64
 AGENTS_JS = Path(__file__).resolve().parent / "agents.js"
 """The JavaScript of the agents (``window.diffdrive.makeAgent``)."""
 
-WEB_AGENTS: tuple[str, ...] = ("open_loop", "pid", "lqr", "ppo")
-"""The agents the page offers."""
+WEB_AGENTS: tuple[str, ...] = ("open_loop", "pid", "lqr", "ppo", "move_to_pose")
+"""The agents the page offers, each for the tasks it can run (:func:`family_agents`)."""
 
-DECODERS: tuple[str, ...] = ("scaled", "unscaled", "relative_speed", "wheel_rate")
+DECODERS: tuple[str, ...] = ("scaled", "unscaled", "relative_speed", "wheel_rate",
+                             "wheel_rate_per_scale")
 """The observation terms' decoders ``agents.js`` knows (diffdrive_gym.engine.terms)."""
+FAMILY_KEYS: tuple[str, ...] = ("decoders", "curvature_preview", "goal")
+"""What every agent of a task family shares (sent once per family)."""
+
+
+def family_agents(task: Any) -> tuple[str, ...]:
+    """The agents of :data:`WEB_AGENTS` that can run ``task``: those whose class reads
+    what the task's decoding gives (``Agent.reads``, ``Task.MEASUREMENT``; PPO: the
+    tracking tasks, whose policies the page runs)."""
+    from agents import agent_class
+    from agents.base import Agent
+
+    measurement = type(task).MEASUREMENT
+    names = []
+    for name in WEB_AGENTS:
+        reads = Agent.reads if name == "ppo" else agent_class(name).reads
+        if reads is None or (measurement is not None and issubclass(measurement, reads)):
+            names.append(name)
+    return tuple(names)
 
 
 def _integrator(integrator: Any) -> dict[str, float | None]:
@@ -38,9 +58,27 @@ def _integrator(integrator: Any) -> dict[str, float | None]:
             "band": None if not np.isfinite(band) else band}
 
 
+def _goal_layout(decoder: Any) -> dict[str, Any] | None:
+    """How a goal task's decoding reads the Dict observation (``GoalDecoder``): the goal
+    vectors' scales and the length of the robot's own part; None for other decodings."""
+    from diffdrive_gym.tasks.parking import quantities
+    from diffdrive_gym.tasks.parking.decoding import GoalDecoder
+
+    if not isinstance(decoder, GoalDecoder):
+        return None
+    if decoder.flat:
+        raise ValueError("agents.js decodes the goal env's Dict observation, not the flat one")
+    return {"position_scale": quantities.POSITION_SCALE,
+            "speed_scale": quantities.SPEED_SCALE,
+            "n_own": len(decoder.terms) - 2 * quantities.GOAL_SIZE,
+            "goal_size": quantities.GOAL_SIZE}
+
+
 def _settings(agent: Any) -> dict[str, Any]:
-    """What every agent reads from its env: speeds, the nominal robot, the decoders."""
+    """What every agent reads from its env: speeds, the nominal robot, the decoders (and
+    a goal task's goal layout)."""
     s = agent.settings
+    goal = _goal_layout(s.decoder)
     decoders = []
     for term in s.observation_terms:
         name = None if term.decode is None else term.decode.__name__
@@ -48,11 +86,12 @@ def _settings(agent: Any) -> dict[str, Any]:
             raise ValueError(f"observation term {term.name!r} decodes with {name}, which "
                              f"agents.js does not know (known: {list(DECODERS)})")
         decoders.append({"name": term.name, "decode": name, "params": dict(term.params)})
-    return {"v_ref": s.v_ref, "v_max": s.v_max, "control_dt": s.control_dt,
+    return {"v_ref": None if goal else s.v_ref, "v_max": s.v_max,
+            "control_dt": s.control_dt,
             "params": {name: getattr(s.params, name) for name in ("r", "w", "K1", "K2")},
-            "decoders": decoders,
-            "curvature_preview": [[name, distance]
-                                  for name, distance in s.task.CURVATURE_PREVIEW]}
+            "decoders": decoders, "goal": goal,
+            "curvature_preview": [[name, distance] for name, distance
+                                  in getattr(s.task, "CURVATURE_PREVIEW", ())]}
 
 
 def _shared_decoders(agents: list[dict[str, Any]]) -> dict[str, Any]:
@@ -60,11 +99,8 @@ def _shared_decoders(agents: list[dict[str, Any]]) -> dict[str, Any]:
     tables: dict[str, Any] = {}
     for spec in agents:
         settings = spec["settings"]
-        tables.setdefault(spec["family"], {"decoders": settings.pop("decoders"),
-                                           "curvature_preview": settings.pop(
-                                               "curvature_preview")})
-        settings.pop("decoders", None)
-        settings.pop("curvature_preview", None)
+        shared = {key: settings.pop(key) for key in FAMILY_KEYS}
+        tables.setdefault(spec["family"], shared)
     return tables
 
 
@@ -94,6 +130,10 @@ def agent_spec(name: str, env: Any) -> dict[str, Any]:
         spec["speed_integral"] = _integrator(agent.speed_integral)
     elif name == "lqr":
         spec.update(_lqr(agent))
+    elif name == "move_to_pose":
+        spec["gains"] = dataclasses.asdict(agent.gains)
+        spec["stop_distance"] = agent._stop_distance  # the gains' fractions of the task's
+        spec["stop_heading"] = agent._stop_heading    # tolerances, as the agent computed them
     else:
         raise ValueError(f"agent {name!r} has no JavaScript version; the page offers "
                          f"{list(WEB_AGENTS)}")
@@ -156,27 +196,50 @@ def agents_bundle(env_ids: Sequence[str], hub_forces: Sequence[str], d_choices: 
             probe = gym.make(env_id)
         task = probe.unwrapped.task
         family = type(task).__name__
-        policy_path = shipped_policy_path(probe)
+        names = family_agents(task)
+        policy_path = shipped_policy_or_none(probe) if "ppo" in names else None
         probe.close()
-        if policy_path.stem not in policies:
-            policies[policy_path.stem] = policy_spec(policy_path)
-        trained_v_ref = policies[policy_path.stem]["trained"]["v_ref"]
+        trained_v_ref = None
+        if policy_path is not None:
+            if policy_path.stem not in policies:
+                policies[policy_path.stem] = policy_spec(policy_path)
+            trained_v_ref = policies[policy_path.stem]["trained"]["v_ref"]
+        has_v_ref = hasattr(task, "v_ref")  # a tracking task: its agents per target speed
         for law in map(check_hub_force, hub_forces):
             for d in d_choices:
-                for v_ref in v_ref_choices:
+                for v_ref in (v_ref_choices if has_v_ref else (None,)):
                     if family in families and v_ref != trained_v_ref:
                         continue
                     params = RobotParams(d=d)
-                    env = configured_env(env_id, task.replace(v_ref=v_ref), params, law)
+                    settings = task.replace(v_ref=v_ref) if has_v_ref else task
+                    env = configured_env(env_id, settings, params, law)
                     key = {"family": family, "hub_force": law, "v_ref": v_ref,
                            "params": [getattr(params, n) for n in PARAMETER_NAMES]}
                     if family not in families:
                         agents += [{**key, **agent_spec(name, env)}
-                                   for name in WEB_AGENTS if name != "ppo"]
-                    if v_ref == trained_v_ref:
+                                   for name in names if name != "ppo"]
+                    if policy_path is not None and v_ref == trained_v_ref:
                         agents.append({**key, "env": env_id, **ppo_spec(env)})
         families.add(family)
     return {"agents": agents, "policies": policies, "families": _shared_decoders(agents)}
+
+
+def shipped_policy_or_none(env: Any) -> Path | None:
+    """The PPO policy shipped for ``env`` (:func:`shipped_policy_path`), or None when none
+    is shipped for its task.
+
+    The hook for the parking task's learned policy (being trained; none is shipped yet):
+    once ``agents.ppo.SHIPPED_POLICIES`` names a policy file for ``DiffDriveParking-v0``
+    and the file exists, the page offers it, provided that ``agents.js``'s PPO is given
+    the network's input for a Dict observation (it refuses one today, saying so:
+    SB3's ``MultiInputPolicy`` concatenates the Dict's parts in its sorted keys' order,
+    which is ``diffdrive.flattenObservation``'s) and :func:`policy_spec` can read the
+    policy's feature extractor."""
+    try:
+        path = shipped_policy_path(env)
+    except ValueError:
+        return None
+    return path if path.is_file() else None
 
 
 def shipped_policy_path(env: Any) -> Path:

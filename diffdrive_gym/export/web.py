@@ -7,9 +7,11 @@
 - the core's kernels (``simulate()``, the substep rule's Jacobian) and each env's compiled
   step, translated from the very module text numba compiles
   (:mod:`diffdrive_gym.export.kernel_js`), keyed by that module's content hash;
-- each env's task settings, term weights (``q``), names, reset options, reference
-  geometries (the line; for the path task the named paths of ``PAGE_PATHS``, made by the
-  task's own ``check_options`` and ``new_geometry``) and their drawing
+- each env's task settings (every setting it declares), term weights (``q``), names,
+  reset options, observation layout (a goal env's Dict keys), readout rows, success
+  codes, reference geometries (the line; for the path task the named paths of
+  ``PAGE_PATHS``, made by the task's own ``check_options`` and ``new_geometry``; the goal
+  task's row is made per episode by the runtime) and their drawing
   (:func:`diffdrive_gym.render.web.drawing_shapes`);
 - the layout (state, parameter and slot names) the runtime indexes with.
 
@@ -36,7 +38,7 @@ from diffdrive_gym.render.web import (
 )
 
 WEB_ENVS: tuple[str, ...] = ("DiffDriveLine-v1", "DiffDriveLine-v0", "DiffDriveLineRandomized-v1",
-                             "DiffDrivePath-v0")
+                             "DiffDrivePath-v0", "DiffDriveParking-v0")
 """The envs the live page offers (the first is the default)."""
 
 
@@ -121,25 +123,63 @@ def engine_view(env: Any) -> dict[str, Any]:
             "q": term_settings_values(task, batch.kernels.term_settings_index).tolist()}
 
 
+def _json_value(value: Any) -> Any:
+    """A setting's value as JSON: tuples as lists, mappings as objects."""
+    if isinstance(value, Mapping):
+        return {str(key): _json_value(item) for key, item in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_json_value(item) for item in value]
+    return value
+
+
 def _task_settings(task: Any) -> dict[str, Any]:
-    delay = task.action_delay
-    return {
-        "control_dt": task.control_dt, "v_max": task.v_max, "v_ref": task.v_ref,
-        "motor_constant_range": list(task.motor_constant_range),
-        "motor_constant_bounds": list(task.motor_constant_bounds),
-        "start_offset": task.start_offset, "start_heading": task.start_heading,
-        "max_cross_track": task.max_cross_track, "max_heading_error": task.max_heading_error,
-        "action_delay": list(delay) if isinstance(delay, tuple) else delay,
-        "observation_noise": dict(task.observation_noise),
-        "encoder_resolution": task.encoder_resolution,
-        "param_ranges": {name: list(bounds) for name, bounds in task.param_ranges.items()},
-    }
+    """Every setting the task declares (``engine.task.setting_fields``), by field name, as
+    JSON: the runtime reads the ones its reset, substeps and checks need (a tracking
+    task's ``v_ref``, a goal task's ``goal_distance_range`` and tolerances). The extra
+    terms (``extra_*``, term objects) are compiled into the step and not sent."""
+    from diffdrive_gym.engine.settings import Items
+    from diffdrive_gym.engine.task import resolved_check, setting_fields
+
+    return {field.name: _json_value(getattr(task, field.name))
+            for field, spec in setting_fields(type(task))
+            if not isinstance(resolved_check(type(task), spec), Items)}
 
 
-def _geometries(env: Any) -> tuple[dict[str, Any], str]:
-    """The env's reference geometries the page holds, by name, and the default's name."""
+def _readout(task: Any) -> list[dict[str, Any]]:
+    """The task's readout rows (``task.readout(quantities)``) as declarations: each row's
+    label, format spec, unit and the quantity it shows times a factor (e.g. rad -> deg),
+    found by reading the readout of unit rows. A row that is not one quantity times a
+    constant raises ValueError (the page could not show it)."""
+    names = [q.name for q in task.QUANTITIES]
+    zero = task.readout(np.zeros(len(names)))
+    rows = []
+    for k, reading in enumerate(zero):
+        found = []
+        for slot, name in enumerate(names):
+            probe = np.zeros(len(names))
+            probe[slot] = 1.0
+            value = task.readout(probe)[k].value - reading.value
+            if value != 0.0:
+                probe[slot] = 2.0
+                twice = task.readout(probe)[k].value - reading.value
+                found.append((name, value, np.isclose(twice, 2.0 * value)))
+        if len(found) != 1 or not found[0][2] or reading.value != 0.0:
+            raise ValueError(f"{type(task).__name__}'s readout row {reading.label!r} is not "
+                             "one quantity times a constant; the page cannot show it")
+        name, factor, _ = found[0]
+        rows.append({"label": reading.label, "quantity": name, "factor": factor,
+                     "spec": reading.spec, "unit": reading.unit})
+    return rows
+
+
+def _geometries(env: Any) -> tuple[dict[str, Any], str | None]:
+    """The env's reference geometries the page holds, by name, and the default's name; a
+    task whose geometry is drawn per episode from its settings or given by a reset
+    option (the goal task: no ``new_geometry``) has none (the runtime makes its row)."""
     inner = env.unwrapped
     task = inner.task
+    if not hasattr(task, "new_geometry"):
+        return {}, None
     rng = np.random.default_rng(0)
     if "path" not in task.RESET_OPTIONS:
         options: dict[str, dict] = {"line": {}}
@@ -152,6 +192,17 @@ def _geometries(env: Any) -> tuple[dict[str, Any], str]:
         geometries[name] = {"packed": packed_row(row),
                             "drawing": drawing_shapes(task.shapes(row))}
     return geometries, next(iter(geometries))
+
+
+def observation_layout(env: Any) -> list[list[Any]] | None:
+    """None for a Box observation; for a Dict one (a goal env) its keys in the order of
+    ``env.observation_space`` (Gymnasium's sorted keys, which is the order
+    ``FlattenObservation`` concatenates them in), each ``[key, start, stop]``: its slice
+    of the compiled step's observation row."""
+    groups = env.unwrapped.task.observation_groups()
+    if groups is None:
+        return None
+    return [[key, groups[key].start, groups[key].stop] for key in env.observation_space.spaces]
 
 
 @dataclasses.dataclass
@@ -195,13 +246,16 @@ def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
     geometries, default = _geometries(env)
     spec = {
         "id": env_id, "task_class": type(task).__name__, "agent_family": type(task).__name__,
-        "reference": task.geometry.name, "max_episode_steps": env.spec.max_episode_steps,
+        "reference": task.geometry.name, "geometry_length": task.geometry.length,
+        "max_episode_steps": env.spec.max_episode_steps,
         "kernels": keys, "task": _task_settings(task), **engine_view(env),
         "observation_names": list(inner.observation_names),
         "reward_names": list(inner.reward_names),
         "termination_reasons": list(inner.termination_reasons),
         "reset_options": list(task.RESET_OPTIONS), "geometries": geometries,
         "default_geometry": default, "robot": robot_shape(inner.params),
+        "observation_groups": observation_layout(env), "readout": _readout(task),
+        "success_codes": [int(code) for code in inner.batch.kernels.success_codes],
     }
     env.close()
     return spec

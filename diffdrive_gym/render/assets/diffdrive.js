@@ -20,10 +20,16 @@
  *             x0: [9 numbers], dt: 0.05}) -> {t: [...], states: [[9 numbers], ...]}
  *   new diffdrive.Env(id, {hub_force, params, v_ref, action_delay, observation_noise, ...})
  *       .reset({seed, options}) -> {observation, info};  .step(action) -> {observation,
- *       reward, terminated, truncated, info}
+ *       reward, terminated, truncated, info}   (a goal env's observation is the Dict
+ *       {observation, achieved_goal, desired_goal} of Float32Arrays, as in Python; its
+ *       info has is_success; its reset options take goal: [x, y, theta])
  *   episode({env, agent, options, steps, seed, kwargs}) -> {observations, actions, rewards,
- *       terminated, truncated, infos}   (agents from agents.js; env default
- *       "DiffDriveLine-v1", agent "lqr", steps 400, seed 0, kwargs as gym.make's)
+ *       terminated, truncated, infos, observation_groups}   (agents from agents.js; env
+ *       default "DiffDriveLine-v1", agent "lqr", steps 400, seed 0, kwargs as gym.make's;
+ *       each observation one array: a goal env's Dict concatenated as Gymnasium's
+ *       FlattenObservation does: achieved_goal, desired_goal, observation, each part's
+ *       [key, start, stop] in that array listed in observation_groups, null for a Box
+ *       observation)
  */
 (function (global) {
 "use strict";
@@ -485,6 +491,54 @@ const START_MEMORY = {
     path(K, memory, options) { memory[K.MEM_REFERENCE_INDEX] = options.initial_pose ? -1 : 0; },
 };
 
+/** A tracking task's start_episode: offset and heading drawn, then the reference (one
+ * the page holds), the start placed by START_POSES. Returns {geometry, pose}. */
+function trackingStart(env, rng, options) {
+    const task = env.task, K = env.kernels, reference = env.spec.reference;
+    const offset = rng.uniform(-task.start_offset, task.start_offset);
+    const heading = rng.uniform(-task.start_heading, task.start_heading);
+    const geometry = env.newGeometry(options);
+    const pose = START_POSES[reference](K, geometry, offset, heading);
+    if (START_MEMORY[reference]) START_MEMORY[reference](K, env.memory[0], options);
+    return { geometry, pose };
+}
+
+/** How each reference starts an episode (its task's start_episode, ported, drawing what
+ * it draws in its order): {geometry (the row), pose (x, y, theta)}. A new reference is
+ * one entry here (and one in DRAWINGS if the page does not hold its geometry). */
+const START_EPISODES = {
+    line: trackingStart,
+    path: trackingStart,
+    /** ParkingTask.start_episode: at the origin, heading uniform in +-start_heading; the
+     * goal goal_distance_range away in a uniform direction with a uniform heading, or the
+     * reset option "goal" (the draws are made either way). */
+    goal(env, rng, options) {
+        const task = env.task, K = env.kernels;
+        const heading = rng.uniform(-task.start_heading, task.start_heading);
+        const distance = rng.uniform(...task.goal_distance_range);
+        const bearing = rng.uniform(-Math.PI, Math.PI);
+        const goalHeading = rng.uniform(-Math.PI, Math.PI);
+        const goal = options.goal || [distance * Math.cos(bearing), distance * Math.sin(bearing), goalHeading];
+        const geometry = new Float64Array(env.spec.geometry_length);
+        geometry[K.GOAL_X] = goal[0];
+        geometry[K.GOAL_Y] = goal[1];
+        geometry[K.GOAL_HEADING] = goal[2];
+        return { geometry, pose: [0.0, 0.0, heading] };
+    },
+};
+diffdrive.START_EPISODES = START_EPISODES;
+
+/** The drawing of a geometry row the page does not hold (its task's shapes(), ported;
+ * as diffdrive_gym.render.web.drawing_shapes writes it). */
+const DRAWINGS = {
+    goal(env, row) {  // ParkingTask.shapes: a PoseMarker of radius position_tolerance
+        const K = env.kernels;
+        return [{ shape: "pose", pose: [row[K.GOAL_X], row[K.GOAL_Y], row[K.GOAL_HEADING]],
+                  radius: env.task.position_tolerance }];
+    },
+};
+diffdrive.DRAWINGS = DRAWINGS;
+
 function unpackRow(packed) {
     // A geometry row sent as {length, segments: [[offset, base64 float64], ...]}.
     const row = new Float64Array(packed.length);
@@ -506,6 +560,12 @@ diffdrive.decodeFloat32 = decodeFloat32;
 const ENV_KWARGS = ["hub_force", "params", "v_ref", "action_delay", "observation_noise",
     "encoder_resolution", "motor_constant_range", "motor_constant_bounds", "start_offset",
     "start_heading"];
+
+/** The keyword arguments an env takes: hub_force, params and those of ENV_KWARGS that
+ * are settings of its task (the parking task has no v_ref, start_offset). */
+function envKwargs(spec) {
+    return ENV_KWARGS.filter((name) => name === "hub_force" || name === "params" || name in spec.task);
+}
 
 function pair(name, value) {
     const bounds = finiteVector(name, value, 2);
@@ -569,8 +629,8 @@ function taskSettings(spec, kwargs) {
 }
 
 /** The task's settings_array() with the page's changes: the row the env was made with
- * (spec.settings), its v_ref, noise and encoder settings replaced by name
- * (spec.setting_names). */
+ * (spec.settings), the entries that are task settings (a tracking task's v_ref), the
+ * noise and encoder settings replaced by name (spec.setting_names). */
 function settingsRow(task, spec) {
     const row = Float64Array.from(spec.settings), noise = task.observation_noise;
     const set = (name, value) => {
@@ -578,7 +638,9 @@ function settingsRow(task, spec) {
         if (k < 0) fail(`${spec.id} has no setting ${name}`);
         row[k] = value;
     };
-    set("v_ref", task.v_ref);
+    spec.setting_names.forEach((name, k) => {
+        if (typeof task[name] === "number") row[k] = task[name];
+    });
     set("noise_on", Object.values(noise).some((v) => v > 0) ? 1 : 0);
     set("encoder_ticks", task.encoder_resolution);
     for (const name of spec.noise_quantities) set(`noise_${name}`, noise[name] || 0);
@@ -597,8 +659,9 @@ class Env {
         const spec = registry.envs[id];
         if (!spec) fail(`unknown env ${JSON.stringify(id)}; envs: ${JSON.stringify(Object.keys(registry.envs))}`);
         const args = kwargs || {};
-        const unknown = Object.keys(args).filter((k) => !ENV_KWARGS.includes(k));
-        if (unknown.length) fail(`${id} got unknown keyword(s) ${JSON.stringify(unknown)}; the page's envs take ${JSON.stringify(ENV_KWARGS)}`);
+        const allowed = envKwargs(spec);
+        const unknown = Object.keys(args).filter((k) => !allowed.includes(k));
+        if (unknown.length) fail(`${id} got unknown keyword(s) ${JSON.stringify(unknown)}; it takes ${JSON.stringify(allowed)}`);
         const L = layout();
         this.id = id;
         this.spec = spec;
@@ -611,6 +674,7 @@ class Env {
                                    modelName === "js" ? null : diffdrive.backends[modelName].model(this.hub_force));
         const K = this.kernels;
         this.observation_names = spec.observation_names;
+        this.observation_groups = spec.observation_groups;
         this.reward_names = spec.reward_names;
         this.termination_reasons = spec.termination_reasons;
         this.max_episode_steps = spec.max_episode_steps;
@@ -668,6 +732,7 @@ class Env {
             checked.motor_constants = k;
         }
         if ("initial_pose" in given) checked.initial_pose = finiteVector('options["initial_pose"]', given.initial_pose, 3);
+        if ("goal" in given) checked.goal = finiteVector('options["goal"]', given.goal, 3);
         if ("path" in given) {
             const paths = this.spec.geometries;
             if (!(given.path in paths)) fail(`options["path"] must name one of the page's paths ${JSON.stringify(Object.keys(paths))}, got ${JSON.stringify(given.path)}`);
@@ -676,6 +741,7 @@ class Env {
         return checked;
     }
 
+    /** The reference row the page holds for these options (tracking tasks). */
     newGeometry(options) {
         const geometries = this.spec.geometries;
         const name = options.path || this.spec.default_geometry;
@@ -692,19 +758,17 @@ class Env {
         if (seed !== undefined && seed !== null) this.rng = new NumpyGenerator(seed);
         if (!this.rng) this.rng = new NumpyGenerator(Math.floor(Math.random() * 2 ** 32));
         const rng = this.rng;
-        // RobotBatch.reset_row: the draws in its order (K, then the task's start: offset,
-        // heading, geometry), then what the realism options draw
+        // RobotBatch.reset_row: the draws in its order (K, then the task's start), then
+        // what the realism options draw
         const k = [rng.uniform(...task.motor_constant_range), rng.uniform(...task.motor_constant_range)];
         const memory = this.memory[0];
         memory.fill(0);
-        const offset = rng.uniform(-task.start_offset, task.start_offset);
-        const heading = rng.uniform(-task.start_heading, task.start_heading);
-        const geometry = this.newGeometry(checked);
+        const { geometry, pose } = START_EPISODES[this.spec.reference](this, rng, checked);
         this.geometryRows = this.geometryRows && this.geometryRows[0].length === geometry.length
             ? this.geometryRows : K.__matrix(1, geometry.length);
         this.geometryRows[0].set(geometry);
-        const pose = START_POSES[this.spec.reference](K, geometry, offset, heading);
-        if (START_MEMORY[this.spec.reference]) START_MEMORY[this.spec.reference](K, memory, checked);
+        this._drawing = this.spec.default_geometry === null  // a row the page does not hold
+            ? DRAWINGS[this.spec.reference](this, this.geometryRows[0]) : null;
         let delay = task.action_delay;
         if (Array.isArray(delay)) delay = rng.integers(delay[0], delay[1] + 1);
         memory[K.MEM_DELAY] = delay;
@@ -724,7 +788,17 @@ class Env {
         this.elapsed[0] = 0;
         this.kernels.observe_rows(this.states, this.params, this.settings, this.q, this.geometryRows,
                                   this.memory, this.noise, this.obs, this.quantities, this.rows);
-        return { observation: Float32Array.from(this.obs[0]), info: this.info() };
+        return { observation: this.observation(), info: this.info() };
+    }
+
+    /** The observation: a copy of the step's row (float32), or for a goal env the Dict
+     * of its parts, {observation, achieved_goal, desired_goal} (each a Float32Array). */
+    observation() {
+        const row = this.obs[0];
+        if (!this.observation_groups) return Float32Array.from(row);
+        const parts = {};
+        for (const [key, start, stop] of this.observation_groups) parts[key] = row.slice(start, stop);
+        return parts;
     }
 
     /** step(action): RobotBatch.step, then the time limit (gym.make's TimeLimit). */
@@ -738,7 +812,7 @@ class Env {
                                 this.reward, this.reward_terms, this.status, this.quantities,
                                 this.elapsed, this.active, this.work);
         return {
-            observation: Float32Array.from(this.obs[0]), reward: this.reward[0],
+            observation: this.observation(), reward: this.reward[0],
             terminated: this.status[0] !== 0,
             truncated: this.elapsed[0] >= this.max_episode_steps,
             info: this.info(),
@@ -751,6 +825,7 @@ class Env {
         for (const [key, k] of this.spec.info_quantities) info[key] = q[k];
         info.motor_constants = [this.params[0][L.P_K1], this.params[0][L.P_K2]];
         info.termination_reason = this.status[0];
+        if (this.spec.success_codes.length) info.is_success = this.spec.success_codes.includes(this.status[0]);
         this.reward_names.forEach((name, k) => { info[`reward_${name}`] = this.reward_terms[0][k]; });
         return info;
     }
@@ -758,12 +833,28 @@ class Env {
     /** The full state (9), the wheel angles and the current geometry's drawing. */
     get state() { return this.states[0]; }
     get time() { return this.elapsed[0] * this.task.control_dt; }
-    get drawing() { return this.spec.geometries[this.geometry_name].drawing; }
+    get drawing() { return this._drawing || this.spec.geometries[this.geometry_name].drawing; }
 }
 diffdrive.Env = Env;
 diffdrive.envIds = () => Object.keys(registry.envs);
 
 /* ------------------------------------------------------------------ episode() */
+
+/** An observation as one array: as is, or a goal env's Dict concatenated in its keys'
+ * order (env.observation_groups: Gymnasium's sorted keys, achieved_goal, desired_goal,
+ * observation), which is what gymnasium.wrappers.FlattenObservation gives. */
+function flatten(env, observation) {
+    if (!env.observation_groups) return Array.from(observation);
+    return env.observation_groups.flatMap(([key]) => Array.from(observation[key]));
+}
+diffdrive.flattenObservation = flatten;
+
+/** [key, start, stop] of each part in the flattened observation (null for a Box). */
+function flatGroups(env) {
+    if (!env.observation_groups) return null;
+    let at = 0;
+    return env.observation_groups.map(([key, start, stop]) => [key, at, (at += stop - start)]);
+}
 
 /** One episode of an agent (agents.js) on an env, as the Python loop runs it:
  *   obs, info = env.reset(seed=seed, options=options); agent.reset()
@@ -781,14 +872,15 @@ diffdrive.episode = function (spec) {
     const first = env.reset({ seed: args.seed === undefined ? 0 : args.seed, options: args.options });
     agent.reset();
     let observation = first.observation;
-    const out = { observations: [Array.from(observation)], actions: [], rewards: [],
-                  infos: [first.info], terminated: false, truncated: false };
+    const out = { observations: [flatten(env, observation)], actions: [], rewards: [],
+                  infos: [first.info], terminated: false, truncated: false,
+                  observation_groups: flatGroups(env) };
     for (let k = 0; k < steps; k++) {
         const action = agent.act(observation);
         const result = env.step(action);
         out.actions.push(Array.from(action));
         out.rewards.push(result.reward);
-        out.observations.push(Array.from(result.observation));
+        out.observations.push(flatten(env, result.observation));
         out.infos.push(result.info);
         observation = result.observation;
         if (result.terminated || result.truncated) {
