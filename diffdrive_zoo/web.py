@@ -6,9 +6,11 @@ writes ``DIR/index.html`` and its scripts: an offline, self-contained site (no s
 network: open ``index.html`` from disk) that simulates the robot in real time with the
 package's own model and env step (:mod:`diffdrive_gym.export.web`: sympy's JavaScript
 printer on the shared hoist/cse pipeline, and the env's compiled kernels translated from
-the Python numba runs), the open loop, PID, LQR and the shipped PPO policies
-(:mod:`agents.export.javascript`), controls for the motor constants, the centre of mass,
-the hub-force law, v_ref, latency, sensor noise and the start pose, and
+the Python numba runs), the line, path and parking tasks (``WEB_ENVS``), the open loop,
+PID, LQR and the shipped PPO policies on the tracking tasks and ``move_to_pose`` on the
+parking task (:mod:`agents.export.javascript`), controls for the motor constants, the
+centre of mass, the hub-force law, v_ref, latency, sensor noise, the start pose and the
+parking goal (inputs, or a click on the view), and
 ``window.diffdrive.simulate`` / ``episode`` for scripts (see ``diffdrive.js``).
 :func:`write_site` is the same for other programs (the docs build).
 """
@@ -27,7 +29,7 @@ V_REF_CHOICES: tuple[float, ...] = (1.0, 1.5, 2.0, 2.5)
 MOTOR_CONSTANT_BOUNDS: tuple[float, float] = (0.8, 1.2)
 """The range of the page's K1, K2 sliders (the env's RK4 substeps are fixed from it)."""
 AGENT_LABELS = {"open_loop": "open loop", "pid": "PID", "lqr": "LQR",
-                "ppo": "PPO (shipped policy)"}
+                "ppo": "PPO (shipped policy)", "move_to_pose": "move to pose"}
 
 SITE_FILES: tuple[str, ...] = ("index.html", "style.css", "diffdrive.js", "draw.js", "page.js",
                                "diffdrive-data.js", "agents.js", "agents-data.js")

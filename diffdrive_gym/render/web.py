@@ -83,7 +83,7 @@ def robot_shape(params: Any) -> dict[str, float]:
 _PALETTE = {"background": "BACKGROUND", "grid": "GRID_COLOUR", "line": "LINE_COLOUR",
             "trail": "TRAIL_COLOUR", "body": "BODY_COLOUR", "body_edge": "BODY_EDGE",
             "body_mark": "BODY_MARK", "shadow": "SHADOW_COLOUR", "wheel": "WHEEL_COLOUR",
-            "tread": "TREAD_COLOUR", "text": "TEXT_COLOUR"}
+            "tread": "TREAD_COLOUR", "text": "TEXT_COLOUR", "goal": "GOAL_COLOUR"}
 
 
 def layout_palette() -> dict[str, list[int]]:

@@ -15,6 +15,7 @@ let palette = {
     background: [247, 248, 250], grid: [226, 230, 236], line: [234, 118, 24],
     trail: [37, 99, 235], body: [51, 65, 85], body_edge: [15, 23, 42], body_mark: [226, 232, 240],
     shadow: [222, 226, 232], wheel: [28, 28, 32], tread: [190, 190, 198], text: [15, 23, 42],
+    goal: [22, 163, 74],
 };
 const rgb = (c, alpha) => alpha === undefined ? `rgb(${c[0]},${c[1]},${c[2]})` : `rgba(${c[0]},${c[1]},${c[2]},${alpha})`;
 const blend = (a, b, w) => a.map((v, k) => Math.round(v + w * (b[k] - v)));
@@ -93,15 +94,33 @@ const SHAPES = {
         if (shape.closed) ctx.closePath();
         ctx.stroke();
     },
-    pose(ctx, v, shape) {  // a goal pose: a ring and an arrow
-        const [x, y, theta] = shape.pose, r = shape.radius || 0.3;
-        ctx.strokeStyle = rgb(palette.line);
+    pose(ctx, v, shape) {  // a goal pose, as render/world.py's _draw_pose_marker draws it:
+        // a ring of the marker's radius (at least 6 px), a dot, an arrow 0.4 m along theta
+        const [x, y, theta] = shape.pose, colour = rgb(palette.goal);
+        const cx = v.x(x), cy = v.y(y);
+        const tx = v.x(x + 0.4 * Math.cos(theta)), ty = v.y(y + 0.4 * Math.sin(theta));
+        ctx.strokeStyle = colour;
+        ctx.fillStyle = colour;
+        ctx.lineWidth = 2;
+        ctx.beginPath();
+        ctx.arc(cx, cy, Math.max(shape.radius * v.scale, 6), 0, 2 * Math.PI);
+        ctx.stroke();
+        ctx.beginPath();
+        ctx.arc(cx, cy, 3, 0, 2 * Math.PI);
+        ctx.fill();
         ctx.lineWidth = 3;
         ctx.beginPath();
-        ctx.arc(v.x(x), v.y(y), r * v.scale, 0, 2 * Math.PI);
-        ctx.moveTo(v.x(x), v.y(y));
-        ctx.lineTo(v.x(x + 1.5 * r * Math.cos(theta)), v.y(y + 1.5 * r * Math.sin(theta)));
+        ctx.moveTo(cx, cy);
+        ctx.lineTo(tx, ty);
         ctx.stroke();
+        const length = Math.max(Math.hypot(tx - cx, ty - cy), 1e-9);
+        const dx = (tx - cx) / length, dy = (ty - cy) / length;
+        ctx.beginPath();
+        ctx.moveTo(tx, ty);
+        ctx.lineTo(tx - 10 * dx - 6 * dy, ty - 10 * dy + 6 * dx);
+        ctx.lineTo(tx - 10 * dx + 6 * dy, ty - 10 * dy - 6 * dx);
+        ctx.closePath();
+        ctx.fill();
     },
 };
 

@@ -4,6 +4,12 @@
  * times the speed-up, in the env's control steps (agent.act, env.step: the env's own
  * step), and draws the robot between the last two steps. The headroom is the simulated
  * time per wall-clock second spent computing it (act + step), measured as it runs.
+ *
+ * What the readout and the plots show is the task's own readout (env.spec.readout: each
+ * row an info quantity times a factor, with its label, format and unit), so the line
+ * shows its cross-track error and the parking task its distance and heading to the goal;
+ * a task with a goal (the reset option "goal") takes it from the goal inputs or a click
+ * on the view, and a success (info.is_success) is shown as such.
  */
 (function () {
 "use strict";
@@ -21,7 +27,7 @@ draw.setPalette(R.layout.palette);
 const state = {
     env: null, agent: null, observation: null, playing: false, done: null,
     simTime: 0, target: 0, lastWall: null, previous: null, current: null,
-    trail: [], history: { t: [], e: [], v1: [], v2: [] }, commands: [], ret: 0,
+    trail: [], history: { t: [], readings: [], v1: [], v2: [] }, commands: [], ret: 0, view: null,
     twin: null, headroom: null, lastBurst: -Infinity, computedSteps: 0, frames: [], scale: 45,
 };
 
@@ -35,10 +41,29 @@ function option(select, value, label, selected) {
 
 function fillControls() {
     for (const id of D.envIds()) option($("env"), id, id, id === page.default_env);
-    for (const name of D.agentNames()) option($("agent"), name, page.agent_labels[name] || name, name === page.default_agent);
     for (const d of page.d) option($("d"), d, d.toFixed(2), d === 0);
     for (const law of R.layout.hub_force_laws) option($("hub_force"), law, law, law === "wheel");
     for (const v of page.v_ref) option($("v_ref"), v, v.toFixed(1), v === page.default_v_ref);
+}
+
+/** The agents the page holds for the chosen env (the one chosen before, if it has it). */
+function fillAgents() {
+    const select = $("agent"), before = select.value, names = D.agentNamesFor($("env").value);
+    select.innerHTML = "";
+    const chosen = names.includes(before) ? before : names.includes(page.default_agent) ? page.default_agent : names[0];
+    for (const name of names) option(select, name, page.agent_labels[name] || name, name === chosen);
+}
+
+/** What the chosen env takes: a goal (its inputs), v_ref, and what the start pose means. */
+function fillTaskControls() {
+    const spec = R.envs[$("env").value];
+    $("goal-row").style.display = spec.reset_options.includes("goal") ? "" : "none";
+    $("v_ref").disabled = !("v_ref" in spec.task);
+    const relative = spec.reference in D.START_POSES;
+    $("start-legend").textContent = relative ? "Start pose (from the reference's start)" : "Start pose (world frame)";
+    $("x0-label").textContent = relative ? "along (m)" : "x (m)";
+    $("y0-label").textContent = relative ? "offset, left (m)" : "y (m)";
+    $("theta0-label").textContent = relative ? "heading error (rad)" : "heading (rad)";
 }
 
 function fillPaths() {
@@ -75,17 +100,20 @@ function outputs() {
 }
 
 function kwargs() {
-    const latency = $("latency").value;
+    const spec = R.envs[$("env").value], latency = $("latency").value;
     const factor = Number($("noise").value), noise = {};
-    for (const [name, std] of Object.entries(page.noise)) if (factor > 0) noise[name] = factor * std;
-    return {
+    for (const [name, std] of Object.entries(page.noise)) {
+        if (factor > 0 && spec.noise_quantities.includes(name)) noise[name] = factor * std;
+    }
+    const args = {
         hub_force: $("hub_force").value,
         params: Number($("d").value) === 0 ? {} : { d: Number($("d").value) },
-        v_ref: Number($("v_ref").value),
         action_delay: latency.includes(",") ? latency.split(",").map(Number) : Number(latency),
         observation_noise: noise,
         motor_constant_bounds: page.motor_constant_bounds,
     };
+    if ("v_ref" in spec.task) args.v_ref = Number($("v_ref").value);
+    return args;
 }
 
 function note(text) { $("note").textContent = text || ""; }
@@ -119,6 +147,9 @@ function reset() {
     if (!env) return;
     const options = { motor_constants: [Number($("K1").value), Number($("K2").value)] };
     if (R.envs[env.id].reset_options.includes("path")) options.path = $("path").value;
+    if (R.envs[env.id].reset_options.includes("goal")) {
+        options.goal = ["goal_x", "goal_y", "goal_theta"].map((id) => Number($(id).value));
+    }
     options.initial_pose = startPose(env, options);
     if (state.twin) state.twin.options = options;
     try {
@@ -130,19 +161,40 @@ function reset() {
     }
     if (state.agent) state.agent.reset();
     state.done = null;
+    state.success = false;
     state.simTime = state.target = 0;
     state.previous = snapshot();
     state.current = snapshot();
     state.trail = [state.current.pose[0], state.current.pose[1]];
-    state.history = { t: [0], e: [env.info().cross_track_error], v1: [0], v2: [0] };
+    const info = env.info();
+    state.history = { t: [0], readings: env.spec.readout.map((row) => [row.factor * info[row.quantity]]), v1: [0], v2: [0] };
     state.commands = [];
     state.ret = 0;
+    makePlots(env.spec.readout);
     render(1);
 }
 
-/** The start pose of the controls, relative to the reference's start (the task's own
- * start_pose: offset to its left, heading error), moved `along` m along its tangent. */
+/** One plot canvas per readout row (made again when the env changes). */
+function makePlots(rows) {
+    const box = $("plots"), key = rows.map((row) => row.quantity).join(",");
+    if (box.dataset.rows === key) return;
+    box.innerHTML = "";
+    box.dataset.rows = key;
+    for (const row of rows) {
+        const canvas = document.createElement("canvas");
+        canvas.id = `plot-${row.quantity}`;
+        canvas.className = "plot";
+        canvas.width = 760;
+        canvas.height = 90;
+        box.appendChild(canvas);
+    }
+}
+
+/** The start pose of the controls: for a task that places its start relative to its
+ * reference (D.START_POSES: offset to its left, heading error), moved `along` m along
+ * its tangent; for another (the goal task) the pose in the world frame. */
 function startPose(env, options) {
+    if (!(env.spec.reference in D.START_POSES)) return ["x0", "y0", "theta0"].map((id) => Number($(id).value));
     const geometry = env.newGeometry(options);
     const along = Number($("x0").value), offset = Number($("y0").value);
     const pose = D.START_POSES[env.spec.reference](env.kernels, geometry, offset, Number($("theta0").value));
@@ -176,12 +228,18 @@ function stepOnce() {
     const applied = state.commands.length > delay ? state.commands[state.commands.length - 1 - delay] : [0, 0];
     if (state.commands.length > 16) state.commands.shift();
     const h = state.history, vMax = env.task.v_max;
-    h.t.push(state.simTime); h.e.push(result.info.cross_track_error);
+    h.t.push(state.simTime);
+    env.spec.readout.forEach((row, k) => h.readings[k].push(row.factor * result.info[row.quantity]));
     h.v1.push(applied[0] * vMax); h.v2.push(applied[1] * vMax);
-    while (h.t.length > 2 && h.t[0] < state.simTime - WINDOW) { h.t.shift(); h.e.shift(); h.v1.shift(); h.v2.shift(); }
+    while (h.t.length > 2 && h.t[0] < state.simTime - WINDOW) {
+        h.t.shift(); h.v1.shift(); h.v2.shift();
+        for (const series of h.readings) series.shift();
+    }
     if (result.terminated || result.truncated) {
         const reason = env.termination_reasons[result.info.termination_reason];
-        state.done = result.terminated ? `terminated: ${reason}` : "truncated: time limit";
+        state.success = result.info.is_success === true;
+        state.done = state.success ? `success: ${reason} after ${state.simTime.toFixed(2)} s`
+            : result.terminated ? `terminated: ${reason}` : "truncated: time limit";
         state.playing = false;
         $("play").textContent = "Play";
     }
@@ -217,7 +275,7 @@ function render(alpha) {
     const p = state.previous, c = state.current, w = Math.min(Math.max(alpha, 0), 1);
     const pose = [0, 1, 2].map((k) => lerpAngle(p.pose[k], c.pose[k], w));
     const wheels = [0, 1].map((k) => lerpAngle(p.wheels[k], c.wheels[k], w));
-    const v = draw.view(canvas, [pose[0], pose[1]], state.scale);
+    const v = state.view = draw.view(canvas, [pose[0], pose[1]], state.scale);
     draw.clear(ctx, v);
     draw.grid(ctx, v);
     draw.shapes(ctx, v, env.drawing);
@@ -225,12 +283,31 @@ function render(alpha) {
     const dims = Object.assign({}, env.spec.robot, { d: env.params_nominal[R.layout.P_D] });
     draw.robot(ctx, v, pose, wheels, dims);
     const h = state.history;
-    draw.plot($("plot-error"), h.t, [{ values: h.e, colour: "#2563eb", label: "e" }],
-              { window: WINDOW, title: "cross-track error", unit: "cm", scale: 100, min_range: 0.01 });
+    env.spec.readout.forEach((row, k) => {
+        const canvas = $(`plot-${row.quantity}`);
+        if (canvas) {
+            draw.plot(canvas, h.t, [{ values: h.readings[k], colour: "#2563eb", label: row.label }],
+                      { window: WINDOW, title: `${row.label} (${row.quantity.replace(/_/g, " ")})`, unit: row.unit,
+                        scale: 1, min_range: 10 * 10 ** -decimals(row.spec) });
+        }
+    });
     draw.plot($("plot-volts"), h.t, [{ values: h.v1, colour: "#ea7618", label: "V1" },
                                      { values: h.v2, colour: "#0f766e", label: "V2" }],
               { window: WINDOW, title: "motor voltages (applied)", unit: "V", scale: 1, min_range: 1 });
     readout();
+}
+
+/** Digits after the point of a Python format spec such as "+.3f" (3 if none). */
+function decimals(spec) {
+    const match = /\.(\d+)f$/.exec(spec);
+    return match ? Number(match[1]) : 3;
+}
+
+/** `value` printed as Python's format(value, spec) for the specs readouts use. */
+function formatted(value, spec) {
+    if (!Number.isFinite(value)) return "n/a";
+    const text = value.toFixed(decimals(spec));
+    return spec.startsWith("+") && value >= 0 ? `+${text}` : text;
 }
 
 function readout() {
@@ -238,15 +315,18 @@ function readout() {
     const headroom = state.headroom;
     const lines = [
         `t          ${state.simTime.toFixed(2)} s   (${env.id}, ${env.n_substeps} RK4 substeps/step)`,
-        `e          ${(100 * info.cross_track_error).toFixed(2)} cm   heading ${info.heading_error.toFixed(3)} rad`,
-        `speed      ${info.speed.toFixed(3)} m/s   K1 ${info.motor_constants[0].toFixed(3)}  K2 ${info.motor_constants[1].toFixed(3)}`,
+        ...env.spec.readout.map((row) => `${row.label.padEnd(10)} ${formatted(row.factor * info[row.quantity], row.spec)} ${row.unit}`),
+        `K1 ${info.motor_constants[0].toFixed(3)}  K2 ${info.motor_constants[1].toFixed(3)}`,
         `reward     ${(state.lastReward || 0).toFixed(3)}   return ${state.ret.toFixed(1)}`,
         `frames     ${fps === null ? "-" : fps.toFixed(0)} /s`,
         `headroom   ${headroom === null ? "-" : Math.round(headroom)} simulated s per wall s (${BURST_STEPS} steps of a twin)`,
     ];
     if (state.done) lines.push(state.done);
     $("readout").textContent = lines.join("\n");
-    D.pageStats = { fps, headroom, simTime: state.simTime, steps: state.computedSteps };
+    const status = $("status");
+    status.textContent = state.done || "";
+    status.style.color = state.success ? draw.rgb(draw.palette.goal) : "";
+    D.pageStats = { fps, headroom, simTime: state.simTime, steps: state.computedSteps, done: state.done, success: state.success };
 }
 
 function framesPerSecond() {
@@ -289,13 +369,23 @@ function wire() {
     $("reset").addEventListener("click", reset);
     for (const id of ["env", "agent", "d", "hub_force", "v_ref", "latency", "noise"]) {
         $(id).addEventListener("change", () => {
-            if (id === "env") { fillPaths(); envDefaults(); }
+            if (id === "env") { fillAgents(); fillTaskControls(); fillPaths(); envDefaults(); }
             outputs();
             build();
         });
     }
     $("path").addEventListener("change", reset);
-    for (const id of ["x0", "y0", "theta0"]) $(id).addEventListener("change", reset);
+    for (const id of ["x0", "y0", "theta0", "goal_x", "goal_y", "goal_theta"]) $(id).addEventListener("change", reset);
+    $("world").addEventListener("click", (event) => {
+        // a goal task: the goal's position where the view was clicked (its heading kept)
+        if (!state.env || !state.env.spec.reset_options.includes("goal") || !state.view) return;
+        const canvas = $("world"), box = canvas.getBoundingClientRect(), v = state.view;
+        const px = (event.clientX - box.left) * canvas.width / box.width;
+        const py = (event.clientY - box.top) * canvas.height / box.height;
+        $("goal_x").value = (v.centre[0] + (px - canvas.width / 2) / v.scale).toFixed(2);
+        $("goal_y").value = (v.centre[1] - (py - canvas.height / 2) / v.scale).toFixed(2);
+        reset();
+    });
     for (const id of ["K1", "K2"]) {
         $(id).addEventListener("input", () => {
             // the true motor constants, changed at once (the agents never see them)
@@ -311,13 +401,15 @@ function wire() {
 }
 
 fillControls();
+fillAgents();
+fillTaskControls();
 fillPaths();
 envDefaults();
 outputs();
 wire();
 build();
 D.page = {
-    state, build, reset, stepOnce,
+    state, build, reset, stepOnce, render,
     play() { if (!state.playing) $("play").click(); },
     pause() { if (state.playing) $("play").click(); },
 };
