@@ -4,6 +4,7 @@ replay page and ``evaluate.py --html`` show the agents side by side in headless 
 
 from __future__ import annotations
 
+import io
 import time
 
 import gymnasium as gym
@@ -114,12 +115,61 @@ def test_replay_page_shows_the_agents_side_by_side(browser, tmp_path):  # noqa: 
                            "t.dispatchEvent(new Event('input'));")
     caption = browser.execute_script(
         "return diffdrive.replayPage.state.panels[0].caption.textContent")
-    assert f"{100 * records[0].cross_track_errors[40]:.2f} cm" in caption
+    # the task's readout rows (its cross-track error, m, "+.3f") at the slider's step
+    assert f"cross-track {records[0].cross_track_errors[40]:+.3f} m" in caption
     browser.execute_script("document.getElementById('play').click()")
     time.sleep(0.6)
     assert browser.execute_script("return diffdrive.replayPage.state.step") > 40
     assert console_errors(browser) == []
     assert all(url.startswith("file://") for url in network_requests(browser))
+
+
+GOALS = {"ahead": (2.0, 1.0, 1.57), "behind": (-1.5, 0.5, 0.0)}
+
+
+def test_parking_records_keep_the_goal_readout_and_success(tmp_path):
+    env = gym.make("DiffDriveParking-v0")
+    agent = make_agent("move_to_pose", env=env)
+    record = record_episode(env, agent, seed=0, case="ahead",
+                            options={"goal": GOALS["ahead"], "motor_constants": (1.0, 0.95)})
+    assert record.drawing == [{"shape": "pose", "pose": list(GOALS["ahead"]), "radius": 0.05}]
+    assert record.terminated and record.success is True
+    assert [row["label"] for row in record.readout] == ["to goal", "heading", "speed"]
+    info = env.unwrapped.batch.infos(0)
+    np.testing.assert_allclose(record.readings[-1], [info["distance_to_goal"],
+                                                     np.degrees(info["heading_error"]),
+                                                     info["speed"]], rtol=1e-12)
+    assert np.all(np.isnan(record.cross_track_errors))  # the task has none
+    assert "mean_abs_cte_m" not in record.summary()
+    again, = load_episodes(save_episodes(tmp_path / "park.json", [record]))
+    np.testing.assert_array_equal(again.readings, record.readings)
+    assert (again.readout, again.success) == (record.readout, True)
+
+
+def test_parking_replay_draws_the_goal(browser, tmp_path):  # noqa: F811
+    from PIL import Image
+
+    from diffdrive_gym.render import palette
+
+    env = gym.make("DiffDriveParking-v0")
+    records = [record_episode(env, make_agent("move_to_pose", env=env), seed=0, case=case,
+                              options={"goal": goal, "motor_constants": (1.05, 0.95)})
+               for case, goal in GOALS.items()]
+    write_replay(tmp_path / "replay", records, title="parking")
+    open_page(browser, tmp_path / "replay" / "index.html")
+    caption = browser.execute_script(
+        "return diffdrive.replayPage.state.panels[0].caption.textContent")
+    assert "to goal 2.236 m" in caption  # sqrt(2^2 + 1^2) from the origin at step 0
+    canvas = browser.find_element("css selector", "#panels canvas")
+    pixels = np.asarray(Image.open(io.BytesIO(canvas.screenshot_as_png)).convert("RGB"))
+    goal = np.all(np.abs(pixels.astype(int) - np.array(palette.GOAL_COLOUR)) <= 12, axis=-1)
+    assert goal.sum() > 100  # the goal's ring, dot and arrow
+    browser.execute_script("const t = document.getElementById('time'); t.value = t.max; "
+                           "t.dispatchEvent(new Event('input'));")
+    caption = browser.execute_script(
+        "return diffdrive.replayPage.state.panels[0].caption.textContent")
+    assert caption.endswith("(success)")
+    assert console_errors(browser) == []
 
 
 def test_evaluate_html_writes_the_evaluation_set_as_one_page(browser, tmp_path):  # noqa: F811

@@ -34,6 +34,7 @@ from diffdrive_gym.render.web import (
     drawing_shapes,
     float64_base64,
     layout_palette,
+    readout_rows,
     robot_shape,
 )
 
@@ -145,33 +146,6 @@ def _task_settings(task: Any) -> dict[str, Any]:
             if not isinstance(resolved_check(type(task), spec), Items)}
 
 
-def _readout(task: Any) -> list[dict[str, Any]]:
-    """The task's readout rows (``task.readout(quantities)``) as declarations: each row's
-    label, format spec, unit and the quantity it shows times a factor (e.g. rad -> deg),
-    found by reading the readout of unit rows. A row that is not one quantity times a
-    constant raises ValueError (the page could not show it)."""
-    names = [q.name for q in task.QUANTITIES]
-    zero = task.readout(np.zeros(len(names)))
-    rows = []
-    for k, reading in enumerate(zero):
-        found = []
-        for slot, name in enumerate(names):
-            probe = np.zeros(len(names))
-            probe[slot] = 1.0
-            value = task.readout(probe)[k].value - reading.value
-            if value != 0.0:
-                probe[slot] = 2.0
-                twice = task.readout(probe)[k].value - reading.value
-                found.append((name, value, np.isclose(twice, 2.0 * value)))
-        if len(found) != 1 or not found[0][2] or reading.value != 0.0:
-            raise ValueError(f"{type(task).__name__}'s readout row {reading.label!r} is not "
-                             "one quantity times a constant; the page cannot show it")
-        name, factor, _ = found[0]
-        rows.append({"label": reading.label, "quantity": name, "factor": factor,
-                     "spec": reading.spec, "unit": reading.unit})
-    return rows
-
-
 def _geometries(env: Any) -> tuple[dict[str, Any], str | None]:
     """The env's reference geometries the page holds, by name, and the default's name; a
     task whose geometry is drawn per episode from its settings or given by a reset
@@ -254,7 +228,7 @@ def env_spec(env_id: str, kernels: dict[str, str]) -> dict[str, Any]:
         "termination_reasons": list(inner.termination_reasons),
         "reset_options": list(task.RESET_OPTIONS), "geometries": geometries,
         "default_geometry": default, "robot": robot_shape(inner.params),
-        "observation_groups": observation_layout(env), "readout": _readout(task),
+        "observation_groups": observation_layout(env), "readout": readout_rows(task),
         "success_codes": [int(code) for code in inner.batch.kernels.success_codes],
     }
     env.close()

@@ -3,14 +3,17 @@
 - :class:`RecordEpisodes` (a Gymnasium wrapper of a single env) and
   :class:`RecordVectorEpisodes` (a ``VectorWrapper`` of a vector env, every autoreset
   mode) keep each finished episode as an :class:`EpisodeRecord`: time, poses, wheel
-  angles, actions, cross-track errors, speeds, rewards, how it ended, and the task's
-  drawing and the robot's size, all read from the env (``info`` and the robot's state).
+  angles, actions, cross-track errors, speeds, rewards, the task's readout (the parking
+  task: distance and heading to the goal), how it ended (a success, for a task with
+  one), and the task's drawing (a line, a path, the goal pose) and the robot's size, all
+  read from the env (``info`` and the robot's state).
 - :func:`record_episode` runs an agent (``agents.make_agent``; anything with ``reset()``
   and ``act(obs)``) for one episode and returns its record.
 - :func:`save_episodes` / :func:`load_episodes`: the records as JSON.
 - :func:`write_replay`: an offline HTML page (``DIR/index.html``, works from ``file://``)
   showing the episodes of each case side by side on the same track, one panel per agent,
-  with a time slider, play/pause and play speed, and their cross-track errors.
+  with a time slider, play/pause and play speed, and their task's first readout row
+  (the cross-track error; the distance to the goal).
 
 ::
 
@@ -33,12 +36,19 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorWrapper
 
 from diffdrive_gym.cache import write_atomically
-from diffdrive_gym.render.web import drawing_shapes, float32_base64, robot_shape, write_files
+from diffdrive_gym.render.web import (
+    drawing_shapes,
+    float32_base64,
+    readout_rows,
+    robot_shape,
+    write_files,
+)
 from diffdrive_gym.simulation.layout import S_PHI1, S_PHI2
 
 REPLAY_ASSETS: tuple[str, ...] = ("style.css", "diffdrive.js", "draw.js", "replay.js")
 """The static files of a replay page (beside its ``index.html`` and ``replay-data.js``)."""
-_SERIES = ("poses", "wheel_angles", "actions", "cross_track_errors", "speeds", "rewards")
+_SERIES = ("poses", "wheel_angles", "actions", "cross_track_errors", "speeds", "rewards",
+           "readings")
 
 
 @dataclasses.dataclass
@@ -53,13 +63,16 @@ class EpisodeRecord:
         poses: (n + 1, 3) x m, y m, theta rad of the wheel-base centre.
         wheel_angles: (n + 1, 2) rad, phi1, phi2.
         actions: (n, 2) the commanded actions, clipped to [-1, 1] as applied.
-        cross_track_errors: (n + 1,) m.
+        cross_track_errors: (n + 1,) m; NaN for a task that has none (the parking task).
         speeds: (n + 1,) m/s.
         rewards: (n,).
         terminated, truncated: how it ended (both False if it was cut short).
-        drawing: the task's reference as the page draws it
+        drawing: the task's reference or goal as the page draws it
             (:func:`diffdrive_gym.render.web.drawing_shapes`).
         robot: the robot's drawn size (:func:`diffdrive_gym.render.web.robot_shape`).
+        readout: the task's readout rows (:func:`diffdrive_gym.render.web.readout_rows`).
+        readings: (n + 1, len(readout)) their values, ``factor * info[quantity]``.
+        success: ``info["is_success"]`` at the end, or None for a task without success.
     """
 
     label: str
@@ -76,6 +89,13 @@ class EpisodeRecord:
     truncated: bool
     drawing: list[dict[str, Any]]
     robot: dict[str, float]
+    readout: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    readings: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 0)))
+    success: bool | None = None
+
+    def __post_init__(self) -> None:
+        if not self.readout and np.size(self.readings) == 0:  # a record without readout
+            self.readings = np.zeros((self.n_steps + 1, 0))
 
     @property
     def n_steps(self) -> int:
@@ -87,9 +107,12 @@ class EpisodeRecord:
         return self.dt * np.arange(self.n_steps + 1)
 
     def summary(self) -> dict[str, float]:
-        """Mean |e| (m), the return and the duration (s)."""
-        return {"mean_abs_cte_m": float(np.mean(np.abs(self.cross_track_errors))),
-                "return": float(np.sum(self.rewards)), "duration_s": self.n_steps * self.dt}
+        """The return, the duration (s) and, for a task with a cross-track error, mean |e|
+        (m)."""
+        summary = {"return": float(np.sum(self.rewards)), "duration_s": self.n_steps * self.dt}
+        if np.all(np.isfinite(self.cross_track_errors)):
+            summary["mean_abs_cte_m"] = float(np.mean(np.abs(self.cross_track_errors)))
+        return summary
 
     def to_json(self) -> dict[str, Any]:
         """The record as JSON-able values (arrays as nested lists)."""
@@ -102,12 +125,16 @@ class EpisodeRecord:
     def from_json(cls, data: dict[str, Any]) -> EpisodeRecord:
         """The record :meth:`to_json` wrote; ValueError for missing fields or bad shapes."""
         fields = [f.name for f in dataclasses.fields(cls)]
-        absent = sorted(set(fields) - set(data))
+        missing = dataclasses.MISSING
+        required = [f.name for f in dataclasses.fields(cls)
+                    if f.default is missing and f.default_factory is missing]
+        absent = sorted(set(required) - set(data))
         if absent:
             raise ValueError(f"an episode record needs {absent}")
-        values = {name: data[name] for name in fields}
+        values = {name: data[name] for name in fields if name in data}
         for name in _SERIES:
-            values[name] = np.asarray(data[name], dtype=np.float64)
+            if name in values:
+                values[name] = np.asarray(data[name], dtype=np.float64)
         record = cls(**values)
         record.check()
         return record
@@ -116,7 +143,8 @@ class EpisodeRecord:
         """ValueError unless the arrays have the shapes of one n-step episode."""
         n = self.n_steps
         shapes = {"poses": (n + 1, 3), "wheel_angles": (n + 1, 2), "actions": (n, 2),
-                  "cross_track_errors": (n + 1,), "speeds": (n + 1,), "rewards": (n,)}
+                  "cross_track_errors": (n + 1,), "speeds": (n + 1,), "rewards": (n,),
+                  "readings": (n + 1, len(self.readout))}
         for name, shape in shapes.items():
             if np.shape(getattr(self, name)) != shape:
                 raise ValueError(f"{name} must have shape {shape} for {n} steps, "
@@ -127,22 +155,34 @@ class _Builder:
     """One episode being recorded."""
 
     def __init__(self, label: str, case: str, env_id: str | None, dt: float,
-                 drawing: list, robot: dict, info: dict, wheels: np.ndarray) -> None:
+                 drawing: list, robot: dict, readout: list, info: dict,
+                 wheels: np.ndarray) -> None:
         self.meta = (label, case, env_id, dt, drawing, robot)
-        self.poses = [np.asarray(info["pose"], dtype=np.float64)]
-        self.wheels = [np.asarray(wheels, dtype=np.float64)]
-        self.errors = [float(info["cross_track_error"])]
-        self.speeds = [float(info["speed"])]
+        self.readout = readout
+        self.poses: list[np.ndarray] = []
+        self.wheels: list[np.ndarray] = []
+        self.errors: list[float] = []
+        self.speeds: list[float] = []
+        self.readings: list[list[float]] = []
         self.actions: list[np.ndarray] = []
         self.rewards: list[float] = []
+        self.success: bool | None = None
+        self._read(info, wheels)
+
+    def _read(self, info: dict, wheels: np.ndarray) -> None:
+        self.poses.append(np.asarray(info["pose"], dtype=np.float64))
+        self.wheels.append(np.asarray(wheels, dtype=np.float64))
+        self.errors.append(float(info.get("cross_track_error", np.nan)))
+        self.speeds.append(float(info["speed"]))
+        self.readings.append([row["factor"] * float(info[row["quantity"]])
+                              for row in self.readout])
+        if "is_success" in info:
+            self.success = bool(info["is_success"])
 
     def add(self, action: Any, reward: float, info: dict, wheels: np.ndarray) -> None:
         self.actions.append(np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
         self.rewards.append(float(reward))
-        self.poses.append(np.asarray(info["pose"], dtype=np.float64))
-        self.wheels.append(np.asarray(wheels, dtype=np.float64))
-        self.errors.append(float(info["cross_track_error"]))
-        self.speeds.append(float(info["speed"]))
+        self._read(info, wheels)
 
     def finish(self, terminated: bool, truncated: bool) -> EpisodeRecord:
         label, case, env_id, dt, drawing, robot = self.meta
@@ -150,7 +190,9 @@ class _Builder:
                              np.array(self.wheels), np.array(self.actions).reshape(-1, 2),
                              np.array(self.errors), np.array(self.speeds),
                              np.array(self.rewards), bool(terminated), bool(truncated),
-                             drawing, robot)
+                             drawing, robot, self.readout,
+                             np.array(self.readings).reshape(-1, len(self.readout)),
+                             self.success)
 
 
 def _inner(env: Any) -> Any:
@@ -168,7 +210,9 @@ def _env_id(env: Any) -> str | None:
 
 
 def _row_info(info: dict[str, Any], j: int) -> dict[str, Any]:
-    return {key: info[key][j] for key in ("pose", "cross_track_error", "speed")}
+    """Robot j's values of a vector env's info (the keys a record reads)."""
+    return {key: value[j] for key, value in info.items()
+            if not key.startswith("_") and key not in ("final_info", "final_obs")}
 
 
 class RecordEpisodes(gym.Wrapper):
@@ -205,7 +249,8 @@ class RecordEpisodes(gym.Wrapper):
         inner = _inner(self.env)
         self._current = _Builder(self.label, self.case, _env_id(self.env), inner.task.control_dt,
                                  drawing_shapes(inner.task.shapes(inner.batch.geometry[0])),
-                                 robot_shape(inner.params), info, self._wheels())
+                                 robot_shape(inner.params), readout_rows(inner.task), info,
+                                 self._wheels())
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -253,7 +298,8 @@ class RecordVectorEpisodes(VectorWrapper):
         self._current[j] = _Builder(
             self.label, self.case, _env_id(self.env), inner.task.control_dt,
             drawing_shapes(inner.batch.tasks[j].shapes(inner.batch.geometry[j])),
-            robot_shape(inner.params), _row_info(info, j), self._wheels(j))
+            robot_shape(inner.params), readout_rows(inner.batch.tasks[j]), _row_info(info, j),
+            self._wheels(j))
 
     def _keep(self, j: int, terminated: bool = False, truncated: bool = False) -> None:
         current = self._current[j]
@@ -356,7 +402,8 @@ def replay_data(episodes: Sequence[EpisodeRecord], title: str) -> dict[str, Any]
         entry = {"label": record.label, "case": record.case, "env_id": record.env_id,
                  "dt": record.dt, "n": record.n_steps, "terminated": record.terminated,
                  "truncated": record.truncated, "drawing": record.drawing,
-                 "robot": record.robot, "summary": record.summary()}
+                 "robot": record.robot, "summary": record.summary(),
+                 "readout": record.readout, "success": record.success}
         for name in _SERIES:
             entry[name] = float32_base64(getattr(record, name))
         entries.append(entry)

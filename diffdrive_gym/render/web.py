@@ -2,7 +2,8 @@
 
 - :func:`drawing_shapes`: a task's ``drawing(geometry)`` keywords as the shapes ``draw.js``
   draws (``SHAPE_WRITERS`` here, ``SHAPES`` there: a new kind of shape is one entry in
-  each); :func:`robot_shape` the robot's drawn size; :func:`layout_palette` the
+  each); :func:`readout_rows` the task's readout as declarations (what the pages' readout
+  and plots show); :func:`robot_shape` the robot's drawn size; :func:`layout_palette` the
   renderer's colours, so the pages look like ``render_mode="rgb_array"``;
 - :func:`float64_base64` / :func:`float32_base64`: arrays for the pages' scripts;
 - :func:`write_files`: a page's files, each written atomically; :data:`ASSETS` the
@@ -17,6 +18,7 @@ The envs' JavaScript (model, translated step, settings) is built by
 from __future__ import annotations
 
 import base64
+import functools
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -73,6 +75,40 @@ def drawing_shapes(shapes: Any) -> list[dict[str, Any]]:
                              "diffdrive_gym.render.web.SHAPE_WRITERS and its shape to draw.js")
         out.append(SHAPE_WRITERS[kind](shape))
     return out
+
+
+def readout_rows(task: Any) -> list[dict[str, Any]]:
+    """See :func:`_readout_rows` (cached per task: the recorders ask at every reset)."""
+    return [dict(row) for row in _readout_rows(task)]
+
+
+@functools.lru_cache(maxsize=64)
+def _readout_rows(task: Any) -> tuple[dict[str, Any], ...]:
+    """The task's readout rows (``task.readout(quantities)``) as declarations: each row's
+    label, format spec, unit and the quantity it shows times a factor (e.g. rad -> deg),
+    found by reading the readout of unit rows of quantities, so the pages show what the
+    renderer's panel shows (``row.factor * info[row.quantity]``). A row that is not one
+    quantity times a constant raises ValueError (the pages could not show it)."""
+    names = [q.name for q in task.QUANTITIES]
+    zero = task.readout(np.zeros(len(names)))
+    rows = []
+    for k, reading in enumerate(zero):
+        found = []
+        for slot, name in enumerate(names):
+            probe = np.zeros(len(names))
+            probe[slot] = 1.0
+            value = task.readout(probe)[k].value - reading.value
+            if value != 0.0:
+                probe[slot] = 2.0
+                twice = task.readout(probe)[k].value - reading.value
+                found.append((name, value, np.isclose(twice, 2.0 * value)))
+        if len(found) != 1 or not found[0][2] or reading.value != 0.0:
+            raise ValueError(f"{type(task).__name__}'s readout row {reading.label!r} is not "
+                             "one quantity times a constant; the page cannot show it")
+        name, factor, _ = found[0]
+        rows.append({"label": reading.label, "quantity": name, "factor": factor,
+                     "spec": reading.spec, "unit": reading.unit})
+    return tuple(rows)
 
 
 def robot_shape(params: Any) -> dict[str, float]:

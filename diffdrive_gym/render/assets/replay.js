@@ -1,9 +1,11 @@
 /* replay.js -- recorded episodes side by side (diffdrive_gym.render.replay.write_replay).
  *
  * window.diffdriveReplay = {title, episodes: [{label, case, dt, n, poses, wheel_angles,
- * actions, cross_track_errors, speeds, rewards (base64 float32), drawing, robot,
- * summary}]}: the episodes of the chosen case are drawn in one panel each, at the
- * slider's time; play advances it at the chosen speed.
+ * actions, cross_track_errors, speeds, rewards, readings (base64 float32), drawing,
+ * robot, readout, success, summary}]}: the episodes of the chosen case are drawn in one
+ * panel each (the task's drawing: its line, path or goal), at the slider's time, with
+ * the task's readout rows in the caption and its first row plotted (a record without
+ * readout: its cross-track error); play advances it at the chosen speed.
  */
 (function () {
 "use strict";
@@ -15,7 +17,19 @@ const COLOURS = ["#2563eb", "#ea7618", "#0f766e", "#9333ea", "#dc2626", "#475569
 draw.setPalette(data.palette);
 
 for (const e of data.episodes) {
-    for (const name of ["poses", "wheel_angles", "actions", "cross_track_errors", "speeds", "rewards"]) e[name] = decode(e[name]);
+    for (const name of ["poses", "wheel_angles", "actions", "cross_track_errors", "speeds", "rewards", "readings"]) e[name] = decode(e[name]);
+    if (!e.readout || !e.readout.length) {  // a record without readout rows
+        e.readout = [{ label: "cross-track", quantity: "cross_track_error", factor: 1, spec: "+.3f", unit: "m" }];
+        e.readings = e.cross_track_errors;
+    }
+}
+
+/** Row r of episode e's readout at step k. */
+function reading(e, k, r) { return e.readings[k * e.readout.length + r]; }
+
+function formatted(value, spec) {  // Python's format(value, spec) for "+.3f"-like specs
+    const match = /\.(\d+)f$/.exec(spec), text = value.toFixed(match ? Number(match[1]) : 3);
+    return spec.startsWith("+") && value >= 0 ? `+${text}` : text;
 }
 const cases = [...new Set(data.episodes.map((e) => e.case))];
 const state = { playing: false, step: 0, last: null, panels: [] };
@@ -64,18 +78,22 @@ function render() {
         for (let i = 0; i <= k; i++) trail.push(e.poses[3 * i], e.poses[3 * i + 1]);
         draw.trail(ctx, v, trail);
         draw.robot(ctx, v, pose, [e.wheel_angles[2 * k], e.wheel_angles[2 * k + 1]], e.robot);
-        const ended = k === e.n ? (e.terminated ? " (terminated)" : e.truncated ? " (time limit)" : "") : "";
-        panel.caption.innerHTML = `<b style="color:${panel.colour}">${e.label}</b>: e = ` +
-            `${(100 * e.cross_track_errors[k]).toFixed(2)} cm, mean |e| ${(100 * e.summary.mean_abs_cte_m).toFixed(2)} cm, ` +
+        const ended = k === e.n ? (e.success ? " (success)" : e.terminated ? " (terminated)"
+            : e.truncated ? " (time limit)" : "") : "";
+        const rows = e.readout.map((row, r) => `${row.label} ${formatted(reading(e, k, r), row.spec)} ${row.unit}`);
+        if ("mean_abs_cte_m" in e.summary) rows.push(`mean |e| ${(100 * e.summary.mean_abs_cte_m).toFixed(2)} cm`);
+        panel.caption.innerHTML = `<b style="color:${panel.colour}">${e.label}</b>: ${rows.join(", ")}, ` +
             `return ${e.summary.return.toFixed(1)}${ended}`;
     }
     $("clock").textContent = `t = ${(step * dt).toFixed(2)} s`;
     const longest = state.panels.reduce((a, p) => (p.episode.n > a.episode.n ? p : a), state.panels[0]);
     const t = Array.from({ length: longest.episode.n + 1 }, (_, i) => i * dt).slice(0, step + 1);
+    const first = longest.episode.readout[0];
     draw.plot($("plot-error"), t, state.panels.map((p) => ({
-        values: Array.from(p.episode.cross_track_errors.subarray(0, Math.min(step, p.episode.n) + 1)),
+        values: Array.from({ length: Math.min(step, p.episode.n) + 1 }, (_, k) => reading(p.episode, k, 0)),
         colour: p.colour, label: p.episode.label,
-    })), { window: Math.max(longest.episode.n * dt, 1), title: "cross-track error", unit: "cm", scale: 100, min_range: 0.01 });
+    })), { window: Math.max(longest.episode.n * dt, 1), title: `${first.label} (${first.quantity.replace(/_/g, " ")})`,
+           unit: first.unit, scale: 1, min_range: 0.01 });
 }
 
 function frame(now) {
