@@ -122,3 +122,74 @@ def test_unsupported_constructs_fail_loudly(body, what):
     with pytest.raises(TranslationError) as error:
         translate_module(text)
     assert "bad, line" in str(error.value) and what in str(error.value)
+
+
+def test_bundle_sends_each_task_s_declared_settings_and_readout():
+    """The bundle reads what a task declares, not the tracking tasks' fields by name: the
+    parking task's goal distances and tolerances, its readout rows, its Dict layout."""
+    import gymnasium as gym
+
+    from diffdrive_gym.engine.settings import Items
+    from diffdrive_gym.engine.task import resolved_check, setting_fields
+    from diffdrive_gym.export.web import env_spec
+    from diffdrive_gym.render.web import readout_rows
+    from diffdrive_gym.tasks.parking.task import ParkingTask
+
+    spec = env_spec("DiffDriveParking-v0", {})
+    task = ParkingTask()
+    declared = [f.name for f, s in setting_fields(ParkingTask)
+                if not isinstance(resolved_check(ParkingTask, s), Items)]
+    assert list(spec["task"]) == declared
+    assert spec["task"]["goal_distance_range"] == [1.0, 4.0]
+    assert spec["task"]["position_tolerance"] == task.position_tolerance
+    assert "v_ref" not in spec["task"] and spec["geometries"] == {}
+    assert spec["observation_groups"] == [
+        [key, part.start, part.stop] for key, part in sorted(task.observation_groups().items())]
+    assert spec["success_codes"] == [1]
+    quantities = np.arange(1.0, len(task.QUANTITIES) + 1)
+    shown = [r.value for r in task.readout(quantities)]
+    rows = readout_rows(task)
+    index = [q.name for q in task.QUANTITIES]
+    assert [row["factor"] * quantities[index.index(row["quantity"])] for row in rows] == \
+        pytest.approx(shown, rel=1e-15)
+    assert [row["label"] for row in rows] == ["to goal", "heading", "speed"]
+    line = env_spec("DiffDriveLine-v1", {})
+    assert [row["quantity"] for row in line["readout"]] == ["cross_track_error", "speed"]
+    assert line["observation_groups"] is None
+    gym.make("DiffDriveLine-v1").close()
+
+
+def test_a_readout_the_page_cannot_show_is_refused():
+    from diffdrive_gym.engine.shapes import Reading
+    from diffdrive_gym.engine.task import task_dataclass
+    from diffdrive_gym.render.web import readout_rows
+    from diffdrive_gym.tasks.parking.task import ParkingTask
+
+    @task_dataclass
+    class SquaredReadout(ParkingTask):
+        def readout(self, quantities_row):
+            return [Reading("squared", float(quantities_row[12]) ** 2)]
+
+    with pytest.raises(ValueError, match="readout row 'squared' is not one quantity"):
+        readout_rows(SquaredReadout())
+
+
+def test_agents_bundle_holds_move_to_pose_for_parking_and_no_ppo_yet():
+    import gymnasium as gym
+
+    from agents import make_agent
+    from agents.export.javascript import agents_bundle, family_agents
+    from diffdrive_gym.tasks.line.task import LineTask
+    from diffdrive_gym.tasks.parking.task import ParkingTask
+
+    assert family_agents(ParkingTask()) == ("move_to_pose",)  # open loop, PID, LQR refuse it
+    assert family_agents(LineTask()) == ("open_loop", "pid", "lqr", "ppo")
+    bundle = agents_bundle(("DiffDriveParking-v0",), ("wheel",), (0.0,), (2.0,))
+    spec, = bundle["agents"]
+    agent = make_agent("move_to_pose", env=gym.make("DiffDriveParking-v0"))
+    assert spec["agent"] == "move_to_pose" and spec["v_ref"] is None
+    assert spec["gains"] == {f: getattr(agent.gains, f) for f in agent.gains.__dataclass_fields__}
+    assert (spec["stop_distance"], spec["stop_heading"]) == (agent._stop_distance,
+                                                             agent._stop_heading)
+    assert bundle["policies"] == {}  # the hook: shipped_policy_or_none finds none yet
+    assert bundle["families"]["ParkingTask"]["goal"]["n_own"] == 8
