@@ -8,8 +8,10 @@ WebAssembly, the compiled C header beside it (``diffdrive_gym.export.wasm``), th
 (medians over repeats, same run):
 
 - ``page``: frames per second and the page's own headroom reading (simulated s per wall s
-  spent in act + step) while it plays at 1x and at 32x, LQR on DiffDriveLine-v1;
-- ``loop``: headroom of ``agent.act`` + ``env.step`` in a tight loop, per agent;
+  spent in act + step) while it plays at 1x and at 32x, LQR on DiffDriveLine-v1, and at
+  1x move_to_pose on DiffDriveParking-v0 (a goal 9 m away, so it is still driving);
+- ``loop``: headroom of ``agent.act`` + ``env.step`` in a tight loop, per agent (and
+  move_to_pose on the parking task);
 - ``routes``: ``simulate()`` of the post's 30 s circle with the JavaScript model (sympy's
   JavaScript printer) and with the WebAssembly one (the C header), ms per run and the
   largest |x, y| difference from Python's ``simulate()`` over the post's three
@@ -61,11 +63,22 @@ def build(directory: Path) -> bool:
     return wasm
 
 
-def page_rates(driver, speed: str, seconds: float) -> dict[str, float]:
-    """Frame rate and headroom readings once a second while the page plays."""
-    driver.execute_script(f"""
-        const speed = document.getElementById('speed'); speed.value = '{speed}';
-        diffdrive.page.reset(); diffdrive.page.play();""")
+PARKING_GOAL = (8.0, 4.0, 3.0)
+"""m, m, rad: the goal of the parking measurements (about 5 s away at 2 m/s)."""
+
+
+def page_rates(driver, speed: str, seconds: float,
+               env_id: str = "DiffDriveLine-v1") -> dict[str, float]:
+    """Frame rate and headroom readings once a second while the page plays ``env_id``."""
+    driver.execute_script("""
+        const [envId, speedValue, goal] = arguments;
+        const set = (id, value) => { const el = document.getElementById(id); el.value = value;
+                                     el.dispatchEvent(new Event('change')); };
+        if (document.getElementById('env').value !== envId) set('env', envId);
+        ['goal_x', 'goal_y', 'goal_theta'].forEach((id, k) => {
+            document.getElementById(id).value = String(goal[k]); });
+        document.getElementById('speed').value = speedValue;
+        diffdrive.page.reset(); diffdrive.page.play();""", env_id, speed, list(PARKING_GOAL))
     fps, headroom = [], []
     for _ in range(int(seconds)):
         time.sleep(1.0)
@@ -80,10 +93,9 @@ def page_rates(driver, speed: str, seconds: float) -> dict[str, float]:
 
 
 LOOP = """
-const [agentName, steps, repeats] = arguments;
-const env = new diffdrive.Env("DiffDriveLine-v1");
+const [agentName, steps, repeats, envId, options] = arguments;
+const env = new diffdrive.Env(envId);
 const agent = diffdrive.makeAgent(agentName, env);
-const options = {motor_constants: [1.0, 0.99], initial_pose: [0, 0.3, 0.1]};
 const times = [];
 for (let r = 0; r < repeats; r++) {
     let obs = env.reset({seed: 0, options}).observation;
@@ -103,12 +115,20 @@ return [times[Math.floor(repeats / 2)], env.n_substeps];
 """
 
 
+LOOPS = [(name, "DiffDriveLine-v1", {"motor_constants": [1.0, 0.99],
+                                      "initial_pose": [0, 0.3, 0.1]})
+         for name in ("open_loop", "pid", "lqr", "ppo")] + [
+    ("move_to_pose", "DiffDriveParking-v0", {"motor_constants": [1.0, 0.99],
+                                             "goal": list(PARKING_GOAL)})]
+
+
 def loop_headroom(driver) -> dict[str, dict[str, float]]:
     out = {}
-    for name in ("open_loop", "pid", "lqr", "ppo"):
-        driver.execute_script(LOOP, name, 400, 3)  # warm-up (the JIT)
-        ms, substeps = driver.execute_script(LOOP, name, 400, REPEATS)
-        out[name] = {"ms_per_step": ms, "headroom": 0.05 / (ms / 1000), "substeps": substeps}
+    for name, env_id, options in LOOPS:
+        driver.execute_script(LOOP, name, 400, 3, env_id, options)  # warm-up (the JIT)
+        ms, substeps = driver.execute_script(LOOP, name, 400, REPEATS, env_id, options)
+        out[f"{env_id} {name}"] = {"ms_per_step": ms, "headroom": 0.05 / (ms / 1000),
+                                   "substeps": substeps}
     return out
 
 
@@ -185,8 +205,16 @@ FIDELITY_EPISODES = [
        {}, 2, 400) for name in ("pid", "lqr", "ppo")],
     ("DiffDriveLine-v0", "ppo", {"motor_constants": [1.02, 0.97],
                                  "initial_pose": [0.0, -0.4, 0.2]}, {}, 0, 400),
+    ("DiffDriveParking-v0", "move_to_pose", {"goal": [2.0, 1.0, 1.57],
+                                             "motor_constants": [1.0, 0.95]}, {}, 0, 400),
+    ("DiffDriveParking-v0", "move_to_pose", {"goal": [-1.5, 0.5, 0.0],
+                                             "motor_constants": [1.08, 0.92]}, {}, 0, 400),
+    ("DiffDriveParking-v0", "move_to_pose", {"motor_constants": [0.93, 1.04]},
+     {"hub_force": "post", "params": {"d": 0.1}}, 7, 400),
 ]
-"""The episodes of tests/test_web_browser.py (the v0 PPO over 400 steps here, not 50)."""
+"""The episodes of tests/test_web_browser.py (the v0 PPO over 400 steps here, not 50) and
+of tests/test_web_parking.py (a goal env's Dict compared flattened, as ``episode`` gives
+it)."""
 
 
 def fidelity(driver) -> dict[str, dict[str, float]]:
@@ -206,13 +234,18 @@ def fidelity(driver) -> dict[str, dict[str, float]]:
             python_options["path"] = page_paths()[python_options["path"]]()
         env = gym.make(env_id, **kwargs)
         agent = make_agent(name, env=env)
+        space = env.observation_space
+
+        def flat(o, space=space):  # a goal env's Dict as episode() flattens it
+            return gym.spaces.flatten(space, o) if isinstance(space, gym.spaces.Dict) else o
+
         obs, _ = env.reset(seed=seed, options=python_options)
         agent.reset()
-        observations, actions, rewards = [obs], [], []
+        observations, actions, rewards = [flat(obs)], [], []
         for _ in range(len(js["actions"])):
             action = agent.act(obs)
             obs, reward, *_ = env.step(action)
-            observations.append(obs)
+            observations.append(flat(obs))
             actions.append(action)
             rewards.append(reward)
         out[f"{env_id} {name}"] = {
@@ -242,6 +275,8 @@ def main(argv: list[str] | None = None) -> int:
             time.sleep(0.5)
             results["page"] = {speed: page_rates(driver, speed, args.seconds)
                                for speed in ("1", "32")}
+            results["page"]["parking 1"] = page_rates(driver, "1", min(args.seconds, 4.0),
+                                                      "DiffDriveParking-v0")
             results["loop"] = loop_headroom(driver)
             results["routes"] = routes(driver, wasm)
             if args.fidelity:

@@ -247,8 +247,22 @@ function plot(canvas, t, series, options) {
     });
 }
 
+/** Digits after the point of a Python format spec such as "+.3f" (3 if none). */
+function decimals(spec) {
+    const match = /\.(\d+)f$/.exec(spec);
+    return match ? Number(match[1]) : 3;
+}
+
+/** `value` printed as Python's format(value, spec) for the specs readouts use (a task's
+ * Reading: "+.3f", ".2f"); "n/a" for a non-finite value, as the renderer prints it. */
+function formatted(value, spec) {
+    if (!Number.isFinite(value)) return "n/a";
+    const text = value.toFixed(decimals(spec));
+    return spec.startsWith("+") && value >= 0 ? `+${text}` : text;
+}
+
 diffdrive.draw = {
-    view, clear, grid, shapes, trail, robot, plot, SHAPES,
+    view, clear, grid, shapes, trail, robot, plot, SHAPES, decimals, formatted,
     setPalette(p) { palette = Object.assign({}, palette, p); },
     get palette() { return palette; }, rgb,
 };

@@ -288,7 +288,7 @@ function render(alpha) {
         if (canvas) {
             draw.plot(canvas, h.t, [{ values: h.readings[k], colour: "#2563eb", label: row.label }],
                       { window: WINDOW, title: `${row.label} (${row.quantity.replace(/_/g, " ")})`, unit: row.unit,
-                        scale: 1, min_range: 10 * 10 ** -decimals(row.spec) });
+                        scale: 1, min_range: 10 * 10 ** -draw.decimals(row.spec) });
         }
     });
     draw.plot($("plot-volts"), h.t, [{ values: h.v1, colour: "#ea7618", label: "V1" },
@@ -297,25 +297,12 @@ function render(alpha) {
     readout();
 }
 
-/** Digits after the point of a Python format spec such as "+.3f" (3 if none). */
-function decimals(spec) {
-    const match = /\.(\d+)f$/.exec(spec);
-    return match ? Number(match[1]) : 3;
-}
-
-/** `value` printed as Python's format(value, spec) for the specs readouts use. */
-function formatted(value, spec) {
-    if (!Number.isFinite(value)) return "n/a";
-    const text = value.toFixed(decimals(spec));
-    return spec.startsWith("+") && value >= 0 ? `+${text}` : text;
-}
-
 function readout() {
     const env = state.env, info = state.current.info, fps = framesPerSecond();
     const headroom = state.headroom;
     const lines = [
         `t          ${state.simTime.toFixed(2)} s   (${env.id}, ${env.n_substeps} RK4 substeps/step)`,
-        ...env.spec.readout.map((row) => `${row.label.padEnd(10)} ${formatted(row.factor * info[row.quantity], row.spec)} ${row.unit}`),
+        ...env.spec.readout.map((row) => `${row.label.padEnd(10)} ${draw.formatted(row.factor * info[row.quantity], row.spec)} ${row.unit}`),
         `K1 ${info.motor_constants[0].toFixed(3)}  K2 ${info.motor_constants[1].toFixed(3)}`,
         `reward     ${(state.lastReward || 0).toFixed(3)}   return ${state.ret.toFixed(1)}`,
         `frames     ${fps === null ? "-" : fps.toFixed(0)} /s`,

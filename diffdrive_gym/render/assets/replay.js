@@ -26,11 +26,6 @@ for (const e of data.episodes) {
 
 /** Row r of episode e's readout at step k. */
 function reading(e, k, r) { return e.readings[k * e.readout.length + r]; }
-
-function formatted(value, spec) {  // Python's format(value, spec) for "+.3f"-like specs
-    const match = /\.(\d+)f$/.exec(spec), text = value.toFixed(match ? Number(match[1]) : 3);
-    return spec.startsWith("+") && value >= 0 ? `+${text}` : text;
-}
 const cases = [...new Set(data.episodes.map((e) => e.case))];
 const state = { playing: false, step: 0, last: null, panels: [] };
 cases.forEach((name, k) => {
@@ -80,7 +75,7 @@ function render() {
         draw.robot(ctx, v, pose, [e.wheel_angles[2 * k], e.wheel_angles[2 * k + 1]], e.robot);
         const ended = k === e.n ? (e.success ? " (success)" : e.terminated ? " (terminated)"
             : e.truncated ? " (time limit)" : "") : "";
-        const rows = e.readout.map((row, r) => `${row.label} ${formatted(reading(e, k, r), row.spec)} ${row.unit}`);
+        const rows = e.readout.map((row, r) => `${row.label} ${draw.formatted(reading(e, k, r), row.spec)} ${row.unit}`);
         if ("mean_abs_cte_m" in e.summary) rows.push(`mean |e| ${(100 * e.summary.mean_abs_cte_m).toFixed(2)} cm`);
         panel.caption.innerHTML = `<b style="color:${panel.colour}">${e.label}</b>: ${rows.join(", ")}, ` +
             `return ${e.summary.return.toFixed(1)}${ended}`;
