@@ -127,7 +127,9 @@ def loop_headroom(driver) -> dict[str, dict[str, float]]:
     for name, env_id, options in LOOPS:
         driver.execute_script(LOOP, name, 400, 3, env_id, options)  # warm-up (the JIT)
         ms, substeps = driver.execute_script(LOOP, name, 400, REPEATS, env_id, options)
-        out[f"{env_id} {name}"] = {"ms_per_step": ms, "headroom": 0.05 / (ms / 1000),
+        key = f"{env_id} {name}"
+        key = key if key not in out else f"{key} {sum(k.startswith(key) for k in out) + 1}"
+        out[key] = {"ms_per_step": ms, "headroom": 0.05 / (ms / 1000),
                                    "substeps": substeps}
     return out
 
@@ -248,7 +250,9 @@ def fidelity(driver) -> dict[str, dict[str, float]]:
             observations.append(flat(obs))
             actions.append(action)
             rewards.append(reward)
-        out[f"{env_id} {name}"] = {
+        key = f"{env_id} {name}"
+        key = key if key not in out else f"{key} {sum(k.startswith(key) for k in out) + 1}"
+        out[key] = {
             "steps": len(actions),
             "actions": float(np.abs(np.array(js["actions"]) - actions).max()),
             "observations": float(np.abs(np.array(js["observations"]) - observations).max()),
