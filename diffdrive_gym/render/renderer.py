@@ -34,7 +34,6 @@ from diffdrive_gym.engine.shapes import Reading, Shape
 from diffdrive_gym.render.overlay import Overlay
 from diffdrive_gym.render.palette import BACKGROUND
 from diffdrive_gym.render.robot import draw_robot
-from diffdrive_gym.render.tiling import tile_frames
 from diffdrive_gym.render.view import View
 from diffdrive_gym.render.window import Window, bounded_positive, import_pygame
 from diffdrive_gym.render.world import DRAWABLE_SHAPES, draw_grid, draw_shape, draw_trail

@@ -78,17 +78,18 @@ def drawing_shapes(shapes: Any) -> list[dict[str, Any]]:
 
 
 def readout_rows(task: Any) -> list[dict[str, Any]]:
-    """See :func:`_readout_rows` (cached per task: the recorders ask at every reset)."""
+    """The task's readout rows (``task.readout(quantities)``) as declarations: each row's
+    label, format spec, unit and the quantity it shows times a factor (e.g. rad -> deg),
+    found by reading the readout of unit rows of quantities, so the pages show what the
+    renderer's panel shows (``row.factor * info[row.quantity]``). A row that is not one
+    quantity times a constant raises ValueError (the pages could not show it).
+    Cached per task (the recorders ask at every reset)."""
     return [dict(row) for row in _readout_rows(task)]
 
 
 @functools.lru_cache(maxsize=64)
 def _readout_rows(task: Any) -> tuple[dict[str, Any], ...]:
-    """The task's readout rows (``task.readout(quantities)``) as declarations: each row's
-    label, format spec, unit and the quantity it shows times a factor (e.g. rad -> deg),
-    found by reading the readout of unit rows of quantities, so the pages show what the
-    renderer's panel shows (``row.factor * info[row.quantity]``). A row that is not one
-    quantity times a constant raises ValueError (the pages could not show it)."""
+    """The rows of :func:`readout_rows`, found once per task."""
     names = [q.name for q in task.QUANTITIES]
     zero = task.readout(np.zeros(len(names)))
     rows = []
