@@ -9,6 +9,8 @@
 - ```` ```{code-cell} ```` cells of the tutorials are executed by the docs build (myst-nb,
   ``nb_execution_mode`` "force", a failing cell fails the build): this file checks that
   the build is configured so;
+- ```` ```js ```` blocks are expressions for the live page: ``tests/test_web_browser.py``
+  evaluates each on the page in headless Chromium (``js_blocks`` below lists them);
 - any other fence language fails, so a new kind of block gets a check here first.
 """
 
@@ -28,7 +30,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 GENERATED = (DOCS / "_build", DOCS / "envs")  # build products, written from the code
-CHECKED_LANGUAGES = {"python", "bash", "text", "yaml"}
+CHECKED_LANGUAGES = {"python", "bash", "text", "yaml", "js"}
 EXTERNAL = {"ray", "ssh", "scp", "cc", "export", "ruff", "."}
 """Programs outside the project that bash blocks may call unchecked (Ray's CLI, the
 shell's own, the C compiler, ruff from the dev extra)."""
@@ -55,6 +57,12 @@ def blocks(path: Path) -> list[tuple[str, str]]:
 
 def rel(path: Path) -> str:
     return str(path.relative_to(ROOT))
+
+
+def js_blocks() -> list[tuple[str, str]]:
+    """(page, body) of every ```js block of the README and the docs."""
+    return [(rel(path), body) for path in pages() for info, body in blocks(path)
+            if info == "js"]
 
 
 PYTHON_PAGES = [p for p in pages() if any(info == "python" for info, _ in blocks(p))]

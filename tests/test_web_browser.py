@@ -75,6 +75,20 @@ def test_simulate_matches_python(page, hub_force, d):
         np.testing.assert_allclose(states, python.states, rtol=1e-9, atol=1e-9)
 
 
+def test_the_docs_javascript_runs_on_the_page(page):
+    from test_docs_code import js_blocks
+
+    found = js_blocks()
+    assert found, "the docs show no ```js block (test_docs_code.js_blocks)"
+    for where, body in found:
+        result = page.execute_script(f"return ({body});")
+        assert isinstance(result, dict) and result, f"{where}: {body!r} returned {result!r}"
+        if "observations" in result:  # an episode: the first observation, then one a step
+            assert len(result["observations"]) == len(result["actions"]) + 1 > 1, where
+            assert np.all(np.isfinite(np.array(result["observations"], dtype=float))), where
+    assert console_errors(page) == []
+
+
 def test_simulate_takes_python_names_and_rejects_bad_input(page):
     post = page.execute_script(
         "return diffdrive.simulate({volts: [24, 24], duration: 1, hub_force: 'post'})")
