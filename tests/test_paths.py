@@ -289,6 +289,28 @@ def test_shapes_stay_within_the_default_curvature_bound():
     assert np.allclose(sine.y, np.sin(2 * math.pi * sine.x / 20.0), atol=1e-4)
 
 
+def test_s_bend_is_two_mirrored_bends_at_its_radius():
+    """The S-bend against its closed form: with (nearly) no ramps it is two quarter
+    circles of radius R between straights, so it ends at (lead + 2 R + tail, 2 R); with
+    the default ramps it still ends heading +x, on the same tail line within the ramps'
+    length, and the spline through it reaches curvature +-1/R."""
+    radius, lead, tail = 6.0, 4.0, 30.0
+    arcs = P.s_bend_waypoints(radius, math.pi / 2, lead, 1e-9, tail)
+    assert np.array_equal(arcs[0], [0.0, 0.0])
+    np.testing.assert_allclose(arcs[-1], [lead + 2 * radius + tail, 2 * radius], atol=1e-6)
+    waypoints = P.s_bend_waypoints(radius, math.pi / 2, lead, 2.0, tail)
+    assert np.allclose(np.hypot(*np.diff(waypoints, axis=0).T), 0.25, rtol=0.01)
+    assert waypoints[-1, 1] == pytest.approx(waypoints[-2, 1], abs=1e-9)  # heading +x
+    assert 2 * radius < waypoints[-1, 1] < 2 * radius + 2 * 2.0
+    path = P.path_from_waypoints(waypoints)
+    assert path.max_abs_curvature == pytest.approx(1.0 / radius, rel=0.02)
+    assert path.curvature.max() == pytest.approx(-path.curvature.min(), rel=0.02)
+    with pytest.raises(ValueError, match="ramp_length must be <= turn \\* radius"):
+        P.s_bend_waypoints(radius=1.0, turn=0.5, ramp_length=2.0)
+    with pytest.raises(ValueError, match="radius must be"):
+        P.s_bend_waypoints(radius=0.0)
+
+
 def test_random_path_is_reproducible_and_consistent():
     a = P.random_path(np.random.default_rng(5), 100.0)
     b = P.random_path(np.random.default_rng(5), 100.0)

@@ -25,7 +25,8 @@ class DiffDrivePathEnv(DiffDriveEnv):
     +-``max_curvature`` (0.3 1/m), ``path_length`` (80 m) long, starting at the origin
     along +x. Or the reset option ``"path"``: (n, 2) waypoints, followed along the C2
     cubic spline through them (see ``PathTask``); ``diffdrive_gym.tasks.path.geometry`` has
-    ``circle_waypoints``, ``figure_eight_waypoints`` and ``sine_lane_waypoints``.
+    ``circle_waypoints``, ``figure_eight_waypoints``, ``sine_lane_waypoints`` and
+    ``s_bend_waypoints``.
 
     ## Action space
     ``Box(-1, 1, (2,), float32)``: motor voltages V_i = a_i * ``v_max`` (24 V), clipped to

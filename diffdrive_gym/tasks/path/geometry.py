@@ -21,8 +21,9 @@ Construction
 - :func:`random_path`: a curvature-continuous curve from an RNG: straights and arcs joined
   by clothoid ramps (piecewise-linear curvature, ``|k| <= max_curvature``), starting at the
   origin heading +x, heading and position by integration.
-- :func:`circle_waypoints`, :func:`figure_eight_waypoints`, :func:`sine_lane_waypoints`:
-  common shapes as waypoints (curvature of the defaults <= 0.29 1/m).
+- :func:`circle_waypoints`, :func:`figure_eight_waypoints`, :func:`sine_lane_waypoints`,
+  :func:`s_bend_waypoints`: common shapes as waypoints (curvature of the defaults <= 0.29
+  1/m).
 
 Length: the env must ask for ``length >= v_max_speed * episode_time + margin`` (the
 longest distance a robot can drive in an episode); open waypoint paths shorter than that
@@ -499,6 +500,38 @@ def figure_eight_waypoints(lobe_radius: float = 3.5, ramp_length: float = 2.0,
     points = np.column_stack([x[::step], y[::step]])
     points[-1] = points[0]
     return points
+
+
+def s_bend_waypoints(radius: float = 6.0, turn: float = math.pi / 2, lead: float = 4.0,
+                     ramp_length: float = 2.0, tail: float = 30.0,
+                     spacing: float = 0.25) -> np.ndarray:
+    """Waypoints (m, shape (m + 1, 2)), about ``spacing`` (m) apart, of a curvature-
+    continuous S-bend: from the origin heading +x, a straight of ``lead`` m, a left bend
+    of ``turn`` rad at radius ``radius`` (m), the mirrored right bend back to heading +x
+    and a straight of ``tail`` m. Clothoid ramps of ``ramp_length`` m lead into each
+    bend and out of it (from +1 / radius to -1 / radius, twice as long, between them);
+    largest curvature 1 / radius (0.167 1/m by default). The default is 57 m long and
+    14 m wide; a 20 s episode at 2 m/s ends on the tail straight."""
+    radius = positive_number("radius", radius)
+    turn = positive_number("turn", turn)
+    lead = positive_number("lead", lead)
+    ramp = positive_number("ramp_length", ramp_length)
+    tail = positive_number("tail", tail)
+    spacing = positive_number("spacing", spacing)
+    k0 = 1.0 / radius
+    arc = turn / k0 - ramp  # the ramps turn the rest: ramp * k0 / 2 each side of the arc
+    if arc < 0.0:
+        raise ValueError(f"ramp_length must be <= turn * radius = {turn / k0:.6g} m, got "
+                         f"{ramp_length!r}")
+    knots_s = np.cumsum([0.0, lead, ramp, arc, 2.0 * ramp, arc, ramp, tail])
+    knots_k = k0 * np.array([0.0, 0.0, 1.0, 1.0, -1.0, -1.0, 0.0, 0.0])
+    total = float(knots_s[-1])
+    count = max(2, round(total / spacing))
+    ds = 0.005
+    n_segments = count * math.ceil(total / count / ds)
+    x, y, _, _ = _integrate_curvature(knots_s, knots_k, 0.0, n_segments, total / n_segments)
+    step = n_segments // count
+    return np.column_stack([x[::step], y[::step]])
 
 
 def sine_lane_waypoints(amplitude: float = 1.0, wavelength: float = 20.0,
