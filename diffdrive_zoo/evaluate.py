@@ -25,7 +25,11 @@ Path task (``--task path``, DiffDrivePath-v0, ``path_evaluation_set``): a circle
 in (0.9, 1.1); start offsets and headings drawn by the env from the episode's seed; 20 s
 episodes. The same table with progress along the path for distance, plus the steady RMS
 error on the circle; plots: every agent's path over the figure-eight (with the reference),
-cross-track error over time (figure-eight and circle). Both tables carry the action
+cross-track error over time (figure-eight and circle). Then the shape check
+(``path_shape_set``, results_path_shapes.md / .json): a 6 m circle and an S-bend (two
+90 degree bends of radius 6 m), each from ``--shape-episodes`` (8) starts drawn by the env
+(K2 = 0.99, then K1, K2 drawn in (0.9, 1.1)) and once from rest on the path with
+K2 = 0.99: mean |e| per shape and start. Both main tables carry the action
 roughness: the mean over the second half of each episode of |a_t - a_{t-1}| (mean of the
 two actions, per 0.05 s step; actions in [-1, 1]).
 
@@ -336,6 +340,65 @@ def path_evaluation_set(n_random: int = 12, seed: int = EVALUATION_SEED
     return episodes
 
 
+SHAPE_CHECKS = ("circle R=6", "S-bend R=6")
+"""The shapes of :func:`path_shape_set`: a circle of radius 6 m
+(``circle_waypoints(6.0)``) and ``s_bend_waypoints()`` (two 90 degree bends of radius
+6 m)."""
+ON_PATH = "on the path"
+
+
+def path_shape_set(n_per_shape: int = 8, seed: int = EVALUATION_SEED
+                   ) -> list[tuple[str, dict, int]]:
+    """(name, reset options, reset seed) of the shape check: per shape of
+    :data:`SHAPE_CHECKS`, one episode starting on the path at rest with K2 = 0.99 (its
+    name ends with :data:`ON_PATH`), then ``n_per_shape`` with the start offset and
+    heading drawn by the env from the reset seed, the first with K2 = 0.99, the others
+    with K1, K2 uniform in (0.9, 1.1) (from ``seed + 1``, so not the evaluation set's)."""
+    from diffdrive_gym.tasks.path import geometry as paths
+
+    waypoints = dict(zip(SHAPE_CHECKS, (paths.circle_waypoints(6.0),
+                                        paths.s_bend_waypoints()), strict=True))
+    rng = np.random.default_rng(seed + 1)
+    cases = []
+    for k, shape in enumerate(SHAPE_CHECKS):
+        path = waypoints[shape]
+        cases.append((f"{shape} K2=0.99 {ON_PATH}", {
+            "path": path, "motor_constants": PATH_POST_K, "initial_pose": (0.0, 0.0, 0.0)},
+            seed))
+        for j in range(n_per_shape):
+            k1, k2 = PATH_POST_K if j == 0 else rng.uniform(0.9, 1.1, size=2)
+            cases.append((f"{shape} {'K2=0.99' if j == 0 else f'random K {j}'}",
+                          {"path": path, "motor_constants": (k1, k2)},
+                          seed + 200 + 20 * k + j))
+    return cases
+
+
+def summarise_shapes(runs: list[Episode]) -> dict[str, Any]:
+    """One agent's shape-check row: per shape, the mean |e| (m) over the episodes with
+    drawn starts (``<shape> mean_abs_cte_m``) and of the one on the path (``<shape>
+    on_path_mean_abs_cte_m``), and the terminations over all."""
+    table: dict[str, Any] = {}
+    for shape in SHAPE_CHECKS:
+        mine = [run for run in runs if run.name.startswith(shape)]
+        drawn = [np.mean(np.abs(r.cross_track_error)) for r in mine
+                 if not r.name.endswith(ON_PATH)]
+        on_path = [np.mean(np.abs(r.cross_track_error)) for r in mine
+                   if r.name.endswith(ON_PATH)]
+        table[f"{shape} mean_abs_cte_m"] = float(np.mean(drawn))
+        table[f"{shape} on_path_mean_abs_cte_m"] = float(np.mean(on_path))
+    table["terminations"] = int(sum(run.terminated for run in runs))
+    table["episodes"] = len(runs)
+    return table
+
+
+SHAPE_COLUMNS = [
+    *(column for shape in SHAPE_CHECKS for column in (
+        (f"{shape} mean \\|e\\| (cm)", f"{shape} mean_abs_cte_m", 100.0, "{:.3f}"),
+        (f"{shape} {ON_PATH} (cm)", f"{shape} on_path_mean_abs_cte_m", 100.0, "{:.3g}"))),
+    ("terminations", "terminations", 1.0, "{:d}"),
+]
+
+
 def summarise_path(runs: list[Episode], v_ref: float, duration: float) -> dict[str, Any]:
     """One agent's path table row (means over episodes unless named otherwise)."""
     per_episode = [{**run.metrics(v_ref), "progress_m": float(run.progress[-1])}
@@ -358,17 +421,22 @@ def summarise_path(runs: list[Episode], v_ref: float, duration: float) -> dict[s
 
 
 def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: int,
-                  records: list | None = None
-                  ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]]]:
+                  records: list | None = None, n_per_shape: int = 0
+                  ) -> tuple[dict[str, list[Episode]], dict[str, dict[str, Any]],
+                             dict[str, dict[str, Any]]]:
     """Every agent on :func:`path_evaluation_set` (DiffDrivePath-v0, 20 s episodes); with
-    ``records``, recorded there too."""
+    ``records``, recorded there too. With ``n_per_shape`` > 0 each agent also runs
+    :func:`path_shape_set` (:func:`summarise_shapes`: the third dict, else empty)."""
     env = gym.make(PATH_ENV_ID)
-    episodes, summary = {}, {}
+    episodes, summary, shapes = {}, {}, {}
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         episodes[name], summary[name] = evaluate_agent_path(env, agent, n_random, records)
+        if n_per_shape > 0:
+            shapes[name] = summarise_shapes(run_cases(env, agent, path_shape_set(n_per_shape),
+                                                      None))
     env.close()
-    return episodes, summary
+    return episodes, summary, shapes
 
 
 def evaluate_agent_path(env: gym.Env, agent: Any, n_random: int, records: list | None = None
@@ -447,11 +515,18 @@ def plot_path(episodes: dict[str, list[Episode]], out: Path) -> list[Path]:
 def main_path(args: argparse.Namespace, agent_kwargs: dict[str, dict]) -> int:
     """``--task path``: evaluate, print and write the table, the JSON and the plots."""
     records: list | None = [] if args.html else None
-    episodes, summary = evaluate_path(args.agents, agent_kwargs, args.episodes, records)
+    episodes, summary, shapes = evaluate_path(args.agents, agent_kwargs, args.episodes,
+                                              records, args.shape_episodes)
     table = markdown_table(summary, PATH_COLUMNS)
     print(table)
     write_atomically(args.out / "results_path.md", table + "\n")
     write_atomically(args.out / "results_path.json", json.dumps(summary, indent=2))
+    if shapes:
+        table = markdown_table(shapes, SHAPE_COLUMNS)
+        print(f"\nShape check ({args.shape_episodes} drawn starts + 1 on the path per "
+              f"shape):\n{table}")
+        write_atomically(args.out / "results_path_shapes.md", table + "\n")
+        write_atomically(args.out / "results_path_shapes.json", json.dumps(shapes, indent=2))
     if records is not None:
         write_replay_page(args.out, records, f"{PATH_ENV_ID}: the path evaluation set")
     if args.plots:
@@ -496,6 +571,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, default=None,
                         help="random episodes (line: 24, + the post case; path: 12, + the "
                              "named shapes)")
+    parser.add_argument("--shape-episodes", type=int, default=8,
+                        help="path task: episodes with drawn starts per shape of the shape "
+                             "check (a 6 m circle, an S-bend; + 1 on the path each); 0: none")
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
     parser.add_argument("--no-plots", dest="plots", action="store_false")
     parser.add_argument("--video", action="store_true")
@@ -519,6 +597,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if args.episodes < 0:
         parser.error(f"--episodes must be >= 0, got {args.episodes}")
+    if args.shape_episodes < 0:
+        parser.error(f"--shape-episodes must be >= 0, got {args.shape_episodes}")
     if args.video and args.task == "path":
         parser.error("--video records the line task's post case; not with --task path")
     if args.rllib_checkpoint is not None and "rllib" not in args.agents:

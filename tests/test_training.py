@@ -80,9 +80,11 @@ def test_evaluate_runs_on_the_trained_model(tiny_run: Path, tmp_path: Path) -> N
 
 
 def test_evaluate_path_task_writes_its_table_and_plots(tmp_path: Path) -> None:
-    """--task path with one random path: the named shapes (6 episodes) + 1."""
+    """--task path with one random path: the named shapes (6 episodes) + 1; the shape
+    check with one drawn start per shape, + 1 on the path."""
     stdout = run_script("scripts/evaluate.py", "--task", "path", "--agents", "pid",
-                        "pure_pursuit", "--episodes", "1", "--out", str(tmp_path))
+                        "pure_pursuit", "--episodes", "1", "--shape-episodes", "1",
+                        "--out", str(tmp_path))
     assert "| pid |" in stdout and "| pure_pursuit |" in stdout
     results = json.loads((tmp_path / "results_path.json").read_text())
     assert set(results) == {"pid", "pure_pursuit"}
@@ -91,7 +93,15 @@ def test_evaluate_path_task_writes_its_table_and_plots(tmp_path: Path) -> None:
         assert row["circle_ss_rms_cte_m"] <= 0.02
         assert row["min_progress_fraction"] >= 0.9
         assert 0.0 <= row["roughness"] < 0.1
-    for name in ("paths_figure_eight.png", "path_cross_track_error.png", "results_path.md"):
+    shapes = json.loads((tmp_path / "results_path_shapes.json").read_text())
+    assert set(shapes) == {"pid", "pure_pursuit"}
+    for row in shapes.values():
+        assert row["episodes"] == 4 and row["terminations"] == 0
+        for shape in ("circle R=6", "S-bend R=6"):  # from 0.5 m off, on the path: mm
+            assert 0.0 < row[f"{shape} mean_abs_cte_m"] < 0.02
+            assert 0.0 < row[f"{shape} on_path_mean_abs_cte_m"] < 0.001
+    for name in ("paths_figure_eight.png", "path_cross_track_error.png", "results_path.md",
+                 "results_path_shapes.md"):
         assert (tmp_path / name).stat().st_size > 0, name
     assert not list(tmp_path.glob("*.tmp"))
 
