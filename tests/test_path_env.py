@@ -8,9 +8,11 @@
 - Bad input: waypoints and ``max_curvature`` rejected with a ValueError naming the option
   and the rule.
 - Agents: pid, lqr, pure_pursuit and ppo complete a subset of the path evaluation set
-  (``scripts/evaluate.py --task path``) without termination; the classical ones hold the
-  circle to a steady RMS cross-track error <= 2 cm. open_loop is excluded: with no
-  feedback it cannot follow a path (it drives straight and leaves any curve).
+  (``scripts/evaluate.py --task path``) without termination and hold the circle to a
+  steady RMS cross-track error <= 2 cm; the shipped ppo (a residual on the LQR) is no
+  worse than the best classical agent on the evaluation set, the 6 m circle and the
+  S-bend. open_loop is excluded: with no feedback it cannot follow a path (it drives
+  straight and leaves any curve).
 """
 
 from __future__ import annotations
@@ -200,7 +202,7 @@ def test_agent_completes_the_path_set_without_termination(path_env, fast_subset,
         assert not run.terminated, f"{name} terminated on {label}"
         assert len(run.t) == 401, label
         assert run.progress[-1] >= 0.9 * 2.0 * 20.0, f"{name} on {label}: {run.progress[-1]}"
-        if label.startswith("circle") and name != "ppo":
+        if label.startswith("circle"):
             steady = run.cross_track_error[len(run.t) // 2:]
             assert np.sqrt(np.mean(steady**2)) <= 0.02, f"{name}: circle steady RMS"
 
@@ -221,6 +223,31 @@ def test_ppo_picks_the_policy_of_the_env_task(path_env) -> None:
         make_agent("ppo", env=gym.make("DiffDriveLine-v0"), model_path=path_model)
     with pytest.raises(ValueError, match="no PPO policy is shipped"):
         shipped_policy_files("NoSuchTask")
+
+
+def mean_abs_error(env: gym.Env, agent, cases: list[tuple[str, dict, int]]) -> float:
+    """m, the mean over ``cases`` of each episode's mean |cross-track error|."""
+    runs = evaluate.run_cases(env, agent, cases, None)
+    assert not any(run.terminated for run in runs)
+    return float(np.mean([np.mean(np.abs(run.cross_track_error)) for run in runs]))
+
+
+def test_shipped_ppo_is_no_worse_than_the_best_classical_agent(path_env) -> None:
+    """Issue 19's target for the path policy (a residual on the LQR): its mean |e| is no
+    worse than PID's, LQR's and pure pursuit's on the whole path evaluation set and, from
+    drawn starts, on the shape check's 6 m circle and S-bend (two starts each here;
+    ``scripts/evaluate.py --task path`` runs eight)."""
+    assert make_agent("ppo", env=path_env).residual == {"base": "lqr", "scale": 1.0}
+    drawn = [case for case in evaluate.path_shape_set(2)
+             if not case[0].endswith(evaluate.ON_PATH)]
+    sets = {"evaluation set": evaluate.path_evaluation_set(),
+            **{shape: [case for case in drawn if case[0].startswith(shape)]
+               for shape in evaluate.SHAPE_CHECKS}}
+    for label, cases in sets.items():
+        errors = {name: mean_abs_error(path_env, make_agent(name, env=path_env), cases)
+                  for name in ("pid", "lqr", "pure_pursuit", "ppo")}
+        best = min(errors[name] for name in ("pid", "lqr", "pure_pursuit"))
+        assert errors["ppo"] <= best, (label, errors)
 
 
 @pytest.mark.parametrize("name", ["pid", "lqr"])

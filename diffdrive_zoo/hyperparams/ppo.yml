@@ -159,30 +159,65 @@ DiffDriveLineRandomized-v1:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
 
-# DiffDrivePath-v0: the line entry's network and batch, 2M steps with a linearly decaying
-# learning rate (a constant 1e-3 collapsed after ~1.5M steps), rewards weighted towards
-# the cross-track error with an action-rate penalty (env_kwargs: the env's constructor
-# arguments). Alternatives measured (scripts/evaluate.py --task path, PPO's mean |e|):
-# default weights 2M steps 0.67 cm, 3M 0.63 cm; this entry 0.62 cm, with 3M steps
-# 0.58 cm, with gamma 0.99 0.70 cm, with heading_weight 0 no learning by 1M steps;
-# effort_weight 0.05 (else default) 0.63 cm but 20x rougher actions. Pure pursuit: 0.50.
+# DiffDrivePath-v0: the shipped path policy, a residual on the LQR as the
+# DiffDriveLineRandomized-v1 entry (vec_env_wrapper: agents.residual_wrapper.LQRResidual,
+# here at scale 1.0, and a command history of three): the action is the path LQR's (with
+# its curvature feed-forward) plus 1.0 x the network's output. The LQR alone holds a
+# path exactly once on it but turns onto it slowly from the 0.5 m / 0.3 rad starts (mean
+# |e| 0.78 cm on the evaluation set against pure pursuit's 0.50), and the starts are what
+# the evaluation's mean |e| measures; so, as on the line, 5 s training episodes
+# (max_episode_steps: 100, four approaches per 20 s), the sharp 1 cm tracking term with a
+# wide approach term (0.1 at 0.5 m), little effort penalty, the action-rate penalty at
+# 0.3 with scale 0.1, K1, K2 from (0.9, 1.1) (the evaluation's range); 1.5M steps, lr
+# decaying linearly.
+# Measured with scripts/evaluate.py --task path (mean |e| cm on the evaluation set / the
+# shape check's 6 m circle and S-bend from drawn starts / the same from rest on the path;
+# pure pursuit 0.50 / 0.412, 0.275 / 0.0003, 0.0113; LQR 0.78 / 0.730, 0.597 / 0.0159,
+# 0.0289): this entry, seed 0: 0.45 / 0.388, 0.261 / 0.0061, 0.0094 (shipped: no worse
+# than pure pursuit, the best classical agent, everywhere but from rest on the circle,
+# where pure pursuit's arc is exact; 0.38x the LQR's there). Scored with the scratch
+# harness that preceded the shape check (another draw of starts: the evaluation set's
+# mean |e| / a 6 m circle and the S-bend from 8 drawn starts each; pure pursuit 0.504 /
+# 0.245, 0.480, LQR 0.775 / 0.498, 0.748, the previous policy 0.603 / 0.371, 0.593):
+# this entry at 0.7M steps 0.472 / 0.249, 0.439, at 1.5M 0.451 / 0.238, 0.428; scale 0.5
+# (2M budget, stopped at 1.1M) 0.482 / 0.269, 0.457 (at 0.6M 0.498 / 0.286, 0.471).
+# Before the residual, PPO learned the whole controller with the line's network and
+# batch, 20 s episodes and the default reward reweighted (track 0.9, heading 0.1,
+# action-rate 0.1; 2M steps, lin_1e-3: a constant 1e-3 collapsed after ~1.5M steps): the
+# previous shipped policy, evaluation set 0.60 cm, shape check 0.531, 0.330 / 0.099,
+# 0.083 (from rest on the path 6.2x and 2.9x the LQR's: it never settled on a curve,
+# 0.1 cm steady RMS on the circle). Its alternatives (the evaluation set's mean |e|): default weights
+# 2M steps 0.67 cm, 3M 0.63 cm; that entry 0.62 cm, with 3M steps 0.58 cm, with gamma
+# 0.99 0.70 cm, with heading_weight 0 no learning by 1M steps; effort_weight 0.05 (else
+# default) 0.63 cm but 20x rougher actions.
 DiffDrivePath-v0:
+  env_kwargs:
+    track_weight: 0.6
+    track_length: 0.01
+    approach_weight: 0.1
+    approach_length: 0.5
+    effort_weight: 0.02
+    action_rate_weight: 0.3
+    action_rate_scale: 0.1
+    motor_constant_range: [0.9, 1.1]
+    max_episode_steps: 100
+  vec_env_wrapper:
+    - agents.residual_wrapper.LQRResidual:
+        scale: 1.0
+    - diffdrive_gym.integrations.sb3.CommandHistory:
+        length: 3
   n_envs: 32
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
   batch_size: 1024
   n_epochs: 5
-  gamma: 0.98
+  gamma: 0.99
   gae_lambda: 0.95
   learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  env_kwargs:
-    track_weight: 0.9
-    heading_weight: 0.1
-    action_rate_weight: 0.1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
