@@ -175,7 +175,8 @@ DiffDriveLineRandomized-v1:
 # pure pursuit 0.50 / 0.412, 0.275 / 0.0003, 0.0113; LQR 0.78 / 0.730, 0.597 / 0.0159,
 # 0.0289): this entry, seed 0: 0.45 / 0.388, 0.261 / 0.0061, 0.0094 (shipped: no worse
 # than pure pursuit, the best classical agent, everywhere but from rest on the circle,
-# where pure pursuit's arc is exact; 0.38x the LQR's there). Scored with the scratch
+# where pure pursuit's arc is exact; 0.38x the LQR's there), seed 1: 0.45 / 0.387, 0.262
+# / 0.0043, 0.0057. Scored with the scratch
 # harness that preceded the shape check (another draw of starts: the evaluation set's
 # mean |e| / a 6 m circle and the S-bend from 8 drawn starts each; pure pursuit 0.504 /
 # 0.245, 0.480, LQR 0.775 / 0.498, 0.748, the previous policy 0.603 / 0.371, 0.593):
