@@ -91,13 +91,13 @@ def command_history_length(env: Any) -> int:
 
 
 def residual_entry(env: Any) -> dict[str, Any] | None:
-    """The :class:`agents.residual_wrapper.LQRResidual` in an SB3 wrapper chain as its metadata
+    """The :class:`agents.residual_wrapper.Residual` in an SB3 wrapper chain as its metadata
     entry (``{"base": "lqr", "scale": s}``), else None."""
     from stable_baselines3.common.vec_env import unwrap_vec_wrapper
 
-    from agents.residual_wrapper import LQRResidual
+    from agents.residual_wrapper import Residual
 
-    wrapper = unwrap_vec_wrapper(env, LQRResidual)
+    wrapper = unwrap_vec_wrapper(env, Residual)
     return None if wrapper is None else wrapper.metadata_entry
 
 
@@ -110,7 +110,7 @@ def training_metadata(env: Any, env_id: str) -> dict[str, Any]:
     inner = unwrap_env(env)
     return {"env_id": env_id, "task": type(inner.task).__name__,
             "observation_names": list(inner.observation_names),
-            "v_ref": inner.task.v_ref, "v_max": inner.task.v_max,
+            "v_ref": getattr(inner.task, "v_ref", None), "v_max": inner.task.v_max,
             "control_dt": inner.task.control_dt,
             "command_history": command_history_length(env),
             "residual": residual_entry(env)}
@@ -154,13 +154,15 @@ class PPOAgent(Agent):
     (``command_history`` there; :mod:`diffdrive_gym.integrations.command_history`) is given the
     observation followed by the agent's own last L commands before the previous one,
     which :meth:`reset` forgets. A residual policy (``residual`` there;
-    :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
-    is given the observation, the LQR's command and the older residuals, and the action
-    is the LQR's plus ``scale`` times the network's. ``last_input`` is what the
+    :mod:`agents.residual`) corrects a base controller (the LQR; move_to_pose on the
+    parking task) that the agent runs beside it: the network is given the observation,
+    the base's command and the older residuals, and the action is the base's plus
+    ``scale`` times the network's. ``last_input`` is what the
     network was last given ((n_inputs,) float32, before normalisation).
     """
 
     name = "ppo"
+    reads = None  # the raw observation of any task; the model's metadata is checked
 
     def __init__(self, env: Any = None, *, model_path: str | os.PathLike | None = None,
                  stats_path: str | os.PathLike | None = None, **settings: Any) -> None:
@@ -203,14 +205,14 @@ class PPOAgent(Agent):
         n_base = 2 if self.residual else 0
         expected = self.n_observations + n_base + 2 * self.command_history
         if shape != (expected,):
-            extra = "".join([" plus the LQR's 2" if n_base else "",
+            extra = "".join([" plus the base controller's 2" if n_base else "",
                              f" plus {2 * self.command_history} command-history inputs"
                              if self.command_history else ""])
             if not metadata_path(model_path).is_file():
                 raise ValueError(
                     f"the policy takes inputs of shape {shape}, the env gives "
                     f"({self.n_observations},), and there is no {metadata_path(model_path)} "
-                    "saying what else it takes (a command history, the LQR's command): "
+                    "saying what else it takes (a command history, the base's command): "
                     "scripts/train_ppo.py writes it; for a model trained elsewhere, write "
                     "agents.ppo.training_metadata(env, env_id) of its training env there")
             raise ValueError(f"the policy takes inputs of shape {shape}, the env gives "
@@ -223,7 +225,8 @@ class PPOAgent(Agent):
         task = self.settings.task
         here = {"task": type(task).__name__,
                 "observation_names": list(self.settings.observation_names),
-                "v_ref": task.v_ref, "v_max": task.v_max, "control_dt": task.control_dt}
+                "v_ref": getattr(task, "v_ref", None), "v_max": task.v_max,
+                "control_dt": task.control_dt}
         differ = sorted(key for key, value in here.items() if trained.get(key) != value)
         if differ:
             raise ValueError(
@@ -232,7 +235,7 @@ class PPOAgent(Agent):
                 + "; this env has " + ", ".join(f"{k}={here[k]!r}" for k in differ))
 
     def reset(self) -> None:
-        """Forget the command history and the LQR's integrators (if the policy has them)."""
+        """Forget the command history and the base controller's memory (if the policy has them)."""
         if self._commands is not None:
             self._commands.clear()
         if self.base is not None:

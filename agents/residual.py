@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-BASES: tuple[str, ...] = ("lqr",)
-"""The controllers a residual policy can correct."""
+BASES: tuple[str, ...] = ("lqr", "move_to_pose")
+"""The controllers a residual policy can correct (agent names: the LQR for the tracking
+tasks, :class:`agents.move_to_pose.MoveToPoseAgent` for the parking task)."""
 MAX_SCALE = 2.0
 """The largest residual scale: at 2 the residual can move the action across all of [-1, 1]."""
 
@@ -69,6 +70,6 @@ def make_base(base: str, env: Any = None, **settings: Any) -> Any:
     """A fresh base controller for ``env`` (its nominal design, as the exports use)."""
     if base not in BASES:
         raise ValueError(f"base must be one of {list(BASES)}, got {base!r}")
-    from agents.lqr import LQRAgent
+    from agents import agent_class
 
-    return LQRAgent(env, **settings)
+    return agent_class(base)(env, **settings)

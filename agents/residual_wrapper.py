@@ -18,17 +18,20 @@ from agents.residual import check_scale, compose, make_base
 from diffdrive_gym.integrations.sb3 import appended_observation_space
 
 
-class LQRResidual(VecEnvWrapper):
-    """The env seen by a residual policy: the LQR acts, the policy adds ``scale`` x r.
+class Residual(VecEnvWrapper):
+    """The env seen by a residual policy: a base controller acts (``base_name``, one of
+    :data:`agents.residual.BASES`), the policy adds ``scale`` x r.
 
-    Observations: the wrapped one (n_obs,) followed by the LQR's command for it (2,), in
-    [-1, 1]; ``terminal_observation`` of an ending episode likewise (the LQR's command
+    Observations: the wrapped one (n_obs,) followed by the base's command for it (2,), in
+    [-1, 1]; ``terminal_observation`` of an ending episode likewise (the base's command
     for the last observation). Actions: the residual r, clipped to [-1, 1]; the env is
-    given :func:`~agents.residual.compose` (base, r, scale). One LQR per env, reset at every episode
-    start (``reset``, an autoreset, ``env_method("reset")``, which returns what the
-    wrapped env returns, as for every SB3 wrapper). Put it directly on the
-    diffdrive-gym ``VecEnv`` (under ``CommandHistory`` and ``VecNormalize``): the LQR
-    reads the env's raw observations.
+    given :func:`~agents.residual.compose` (base, r, scale). One base controller per env,
+    reset at every episode start (``reset``, an autoreset, ``env_method("reset")``, which
+    returns what the wrapped env returns, as for every SB3 wrapper). Put it directly on
+    the diffdrive-gym ``VecEnv`` (under ``CommandHistory`` and ``VecNormalize``): the
+    base reads the env's raw observations. Use a subclass that names its base:
+    :class:`LQRResidual` (tracking tasks), :class:`MoveToPoseResidual` (parking, on the
+    flat id).
 
     Args:
         venv: an SB3 ``VecEnv`` of a diffdrive-gym env (``DiffDriveVecEnv``, optionally
@@ -41,7 +44,7 @@ class LQRResidual(VecEnvWrapper):
     def __init__(self, venv: VecEnv, scale: float = 0.5) -> None:
         self.scale = check_scale("scale", scale)
         super().__init__(venv, observation_space=appended_observation_space(
-            venv, 2, "LQRResidual"))
+            venv, 2, type(self).__name__))
         self._bases = [make_base(self.base_name, venv) for _ in range(venv.num_envs)]
         self._base_actions = np.zeros((venv.num_envs, 2), dtype=np.float32)
 
@@ -85,3 +88,16 @@ class LQRResidual(VecEnvWrapper):
                 self._bases[j].reset()
                 self._base_actions[j] = self._bases[j].act(obs)
         return result
+
+
+class LQRResidual(Residual):
+    """:class:`Residual` on the LQR (:class:`agents.lqr.LQRAgent`), for the tracking tasks."""
+
+    base_name = "lqr"
+
+
+class MoveToPoseResidual(Residual):
+    """:class:`Residual` on the posture controller
+    (:class:`agents.move_to_pose.MoveToPoseAgent`), for ``DiffDriveParkingFlat-v0``."""
+
+    base_name = "move_to_pose"
