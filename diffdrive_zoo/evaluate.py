@@ -29,6 +29,10 @@ cross-track error over time (figure-eight and circle). Both tables carry the act
 roughness: the mean over the second half of each episode of |a_t - a_{t-1}| (mean of the
 two actions, per 0.05 s step; actions in [-1, 1]).
 
+Parking (``--task parking``, DiffDriveParkingFlat-v0): move_to_pose and the shipped
+learned policy on a seeded set of goals; success rate, time to park, final errors, path
+length, roughness and plots (:mod:`diffdrive_zoo.parking_evaluation`).
+
 Robustness (``--task robustness``, DiffDriveLine-v1): ``scripts/robustness.py``'s table of
 every agent under nominal conditions, observation noise, one and two steps of latency, a
 heavier robot, K in (0.8, 1.2) and 60 s episodes (``--episodes`` seeded episodes, default
@@ -49,8 +53,9 @@ import gymnasium as gym
 import numpy as np
 
 import diffdrive_gym
-from agents import AGENT_NAMES, OPTIONAL_AGENTS, make_agent
+from agents import AGENT_NAMES, OPTIONAL_AGENTS, PARKING_AGENTS, make_agent
 from diffdrive_gym.cache import save_figure, write_atomically
+from diffdrive_zoo import parking_evaluation
 from diffdrive_zoo.robustness import AGENTS as ROBUSTNESS_AGENTS
 from diffdrive_zoo.robustness import EPISODES as ROBUSTNESS_EPISODES
 from diffdrive_zoo.robustness import main as robustness_main
@@ -483,11 +488,15 @@ def write_replay_page(out: Path, records: list, title: str) -> None:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", choices=("line", "path", "robustness"), default="line",
-                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0; robustness: "
+    parser.add_argument("--task", choices=("line", "path", "parking", "robustness"),
+                        default="line",
+                        help="line: DiffDriveLine-v0; path: DiffDrivePath-v0; parking: "
+                             "DiffDriveParkingFlat-v0 (move_to_pose, PPO); robustness: "
                              "DiffDriveLine-v1 under seven conditions (robustness.py)")
-    parser.add_argument("--agents", nargs="+", default=list(AGENT_NAMES),
-                        choices=[*AGENT_NAMES, *OPTIONAL_AGENTS])
+    parser.add_argument("--agents", nargs="+", default=None,
+                        choices=[*AGENT_NAMES, *OPTIONAL_AGENTS, *PARKING_AGENTS],
+                        help="default: the task's (parking: move_to_pose and ppo; else "
+                             "every tracking agent)")
     parser.add_argument("--ppo-model", default=None, help="default: the shipped policy")
     parser.add_argument("--ppo-stats", default=None, help="default: vecnormalize.pkl beside it")
     parser.add_argument("--rllib-checkpoint", type=Path, default=None,
@@ -503,6 +512,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="also write the evaluation set's episodes as one replay page, "
                              "OUT/replay/index.html (every agent side by side per episode)")
     args = parser.parse_args(argv)
+    if args.agents is None:
+        args.agents = list(parking_evaluation.DEFAULT_AGENTS if args.task == "parking"
+                           else AGENT_NAMES)
+    if args.task == "parking" and (args.html or args.video or args.rllib_checkpoint):
+        parser.error("--task parking writes its table and plots; --html, --video and "
+                     "--rllib-checkpoint are for the tracking tasks")
     if args.html and args.task == "robustness":
         parser.error("--html writes the line or path evaluation set; not with --task robustness")
     if args.task == "robustness":
@@ -514,8 +529,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if args.episodes is None:
             args.episodes = ROBUSTNESS_EPISODES
     if args.episodes is None:
-        args.episodes = 24 if args.task == "line" else 12
-    if args.episodes < 1 and args.task == "line":
+        args.episodes = {"line": 24, "parking": parking_evaluation.DEFAULT_EPISODES}.get(
+            args.task, 12)
+    if args.episodes < 1 and args.task in ("line", "parking"):
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if args.episodes < 0:
         parser.error(f"--episodes must be >= 0, got {args.episodes}")
@@ -535,6 +551,9 @@ def main(argv: list[str] | None = None) -> int:
                     "rllib": {"checkpoint": args.rllib_checkpoint}}
     if args.task == "path":
         return main_path(args, agent_kwargs)
+    if args.task == "parking":
+        return parking_evaluation.main_parking(args.agents, agent_kwargs, args.episodes,
+                                               args.out, args.plots)
     if args.task == "robustness":
         return robustness_main(["--agents", *args.agents, "--episodes", str(args.episodes),
                                 "--out", str(args.out),
