@@ -30,12 +30,15 @@ SHIPPED_POLICIES: dict[str, str] = {
     "DiffDriveLine-v1": "ppo_line_v1",
     "DiffDriveLineRandomized-v1": "ppo_line_v1",
     "DiffDrivePath-v0": "ppo_path",
+    "DiffDriveParkingFlat-v0": "ppo_parking",
     "LineTask": "ppo_diffdrive",
     "PathTask": "ppo_path",
+    "FlatParkingTask": "ppo_parking",
 }
 """Env id, or else task class name -> the stem of the policy shipped for it
 (``<stem>.zip``, ``<stem>.json`` with its training metadata, ``<stem>_vecnormalize.pkl``
-in ``agents/policies``). The path v1 ids use the v0 path policy (same observation)."""
+in ``agents/policies``). The path v1 ids use the v0 path policy (same observation); the
+parking policy is a residual on move_to_pose for the flat parking id."""
 
 
 def shipped_policy_files(env_id_or_task: Any = None) -> tuple[Path, Path]:
@@ -188,10 +191,10 @@ class PPOAgent(Agent):
         self._commands = (CommandBuffer(1, self.command_history)
                           if self.command_history else None)
         self.residual = read_residual(model_path)
+        self._check_trained_on(model_path)
         self.base = (make_base(self.residual["base"], env, **settings)
                      if self.residual else None)
         self.last_input: np.ndarray | None = None
-        self._check_trained_on(model_path)
         with open(stats_path, "rb") as handle:
             normalizer = pickle.load(handle)
         self._mean = normalizer.obs_rms.mean.astype(np.float64)
