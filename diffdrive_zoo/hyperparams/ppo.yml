@@ -186,3 +186,53 @@ DiffDrivePath-v0:
     heading_weight: 0.1
     action_rate_weight: 0.1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0, ortho_init=True)"
+
+# DiffDriveParkingFlat-v0: the shipped parking policy (make_agent("ppo", env=<the flat
+# parking id>)). PPO learns a residual on move_to_pose (vec_env_wrapper:
+# agents.residual_wrapper.MoveToPoseResidual): the action is the posture controller's
+# plus SCALE x the network's output, and the network sees the flat observation and the
+# controller's command. A zero residual is move_to_pose, which parks every goal of the
+# evaluation set, so training starts from a controller that parks and learns what
+# improves on it. The task's own reward (costs on distance, heading and motion, a bonus
+# of 10 on success). Measured with scripts/evaluate.py --task parking (32 seeded goals,
+# DiffDriveParkingFlat-v0; move_to_pose: 100 % success, median time to park 3.20 s;
+# target: success >= move_to_pose's, median time <= 1.25x). Columns: success / median
+# time to park / its ratio to move_to_pose's / median final position error / heading
+# error / path length / roughness; move_to_pose 100 % / 3.20 s / 1 / 2.32 cm / 1.66 deg /
+# 3.24 m / 0.029. Budgets of ~15 min a run on a shared 2-core machine, 1 torch thread.
+# This entry (scale 0.3, 491520 steps, 480 steps/s: the per-env controllers run in
+# Python): 100 % / 3.58 s / 1.12 / 2.21 cm / 2.41 deg / 3.24 m / 0.026 (shipped); its
+# best/ (98k steps) 100 % / 3.45 s. Scale 0.5: 100 % / 3.73 s / 1.17 / 2.35 cm; its best/
+# (98k steps) 100 % / 3.15 s / 0.98 / 1.75 cm. Scale 0.5 with log_std_init -2.5 (less
+# exploration noise near the goal) and lr lin_1e-3: 100 % / 3.55 s / 1.11 / 2.38 cm / 1.80
+# deg / 3.23 m / 0.028.
+# The training reward barely moved in any residual run (-32 to -33 per episode, 16
+# evaluation episodes): the residual keeps move_to_pose's parking and does not learn a
+# faster approach in this budget.
+# Without the residual: PPO on the flat id, this entry without vec_env_wrapper,
+# log_std_init -1, lr lin_1e-3, 2M steps (3030 steps/s, 11 min): 3 % / 7.80 s (the one
+# episode that parked) / 10.4 cm final error: it drives to within ~10 cm and does not
+# settle; its best/ 0 %. SAC + HER (SB3's HerReplayBuffer on DiffDriveParking-v0, future
+# strategy, 4 sampled goals, [256, 256], lr 1e-3, batch 256, gamma 0.98, tau 0.05, one
+# gradient step per env step), 14 min: 2 envs 24.7k steps (29 steps/s) 0 of 16 / 2.77 m
+# final error; 8 envs 41.6k steps (50 steps/s) 0 % / 2.05 m: far too few steps at this
+# speed to learn to park.
+DiffDriveParkingFlat-v0:
+  vec_env_wrapper:
+    - agents.residual_wrapper.MoveToPoseResidual:
+        scale: 0.3
+  n_envs: 32
+  n_timesteps: 491520
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.5, ortho_init=True)"
