@@ -208,7 +208,10 @@ class PPOAgent(Agent):
         n_base = 2 if self.residual else 0
         expected = self.n_observations + n_base + 2 * self.command_history
         if shape != (expected,):
-            extra = "".join([" plus the base controller's 2" if n_base else "",
+            from agents import agent_class
+
+            base = agent_class(self.residual["base"]).__name__ if n_base else ""
+            extra = "".join([f" plus the base controller's 2 ({base})" if n_base else "",
                              f" plus {2 * self.command_history} command-history inputs"
                              if self.command_history else ""])
             if not metadata_path(model_path).is_file():

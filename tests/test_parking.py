@@ -421,11 +421,14 @@ def test_the_goal_is_drawn_where_it_is() -> None:
     assert 0 < far.sum() < 600 and np.nonzero(far)[1].min() > 400  # a pointer at the edge
 
 
-@pytest.mark.parametrize("name", ["open_loop", "pid", "lqr", "pure_pursuit", "ppo"])
-def test_agents_that_cannot_park_say_so(name: str) -> None:
+@pytest.mark.parametrize("name, match", [
+    *((name, "cannot run ParkingTask") for name in ("open_loop", "pid", "lqr", "pure_pursuit")),
+    ("ppo", "no PPO policy is shipped for 'ParkingTask'.*DiffDriveParkingFlat-v0")])
+def test_agents_that_cannot_park_say_so(name: str, match: str) -> None:
+    """(PPO's parking policy is shipped for the flat id.)"""
     from agents import make_agent
 
-    with pytest.raises(ValueError, match="cannot run ParkingTask"):
+    with pytest.raises(ValueError, match=match):
         make_agent(name, env=gym.make(ENV_ID))
 
 
