@@ -5,8 +5,10 @@ env, a vector env, an SB3 adapter or any wrapper around one): it reads the task 
 speed, limits and observation layout), ``v_max``, ``control_dt``, the *nominal* robot
 (``params``, K1 = K2 = 1 by default) and the hub-force law from it, never the episode's
 true motor constants. Without an env it assumes the default ``DiffDriveLine-v0``. It
-sees only the single env's observation (float32, ``env.observation_names`` order) and
-returns the action (2 float32 in [-1, 1], the voltages as fractions of ``v_max``).
+sees only the env's observation (float32, ``env.observation_names`` order): one
+(n_obs,), or a batch (n, n_obs) from a vector env, one row per robot. It returns the
+action, (2,) or (n, 2) float32 in [-1, 1] (the voltages as fractions of ``v_max``), and
+keeps its memory (integrators, command history) per row.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import abc
 import dataclasses
 import functools
 import math
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
@@ -26,6 +28,8 @@ from diffdrive_gym.tasks.line.task import LineTask
 from diffdrive_gym.tasks.path.task import CURVATURE_OBSERVATIONS
 from diffdrive_gym.tasks.tracking.task import TrackingTask
 from diffdrive_gym.validation import positive_number
+
+T = TypeVar("T")
 
 
 def unwrap_env(env: Any) -> Any:
@@ -112,7 +116,8 @@ class EnvSettings:
 
 @dataclasses.dataclass(frozen=True)
 class Measurement:
-    """An observation decoded into SI units.
+    """An observation decoded into SI units: each field as listed for one observation;
+    for a batch (n, n_obs) each gains a leading row axis ((n,), (n, 2)).
 
     Attributes:
         cross_track_error: m, left of the reference > 0.
@@ -143,23 +148,46 @@ CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = tuple(
 foot point) each is read (``diffdrive_gym.tasks.path.task.CURVATURE_OBSERVATIONS``)."""
 
 
+def interp_rows(x: Any, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """``np.interp(x, xp, fp[j])`` for every row j of ``fp`` (..., k) at once, with
+    np.interp's arithmetic (the same numbers): x scalar or (m,) -> (...,) or (..., m).
+
+    xp (k,) increasing; beyond its ends fp's end values are held.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    xp = np.asarray(xp, dtype=np.float64)
+    fp = np.asarray(fp, dtype=np.float64)
+    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, max(len(xp) - 2, 0))
+    first = np.take(fp, np.zeros_like(j), axis=-1)
+    if len(xp) == 1:
+        return first
+    lo, hi = np.take(fp, j, axis=-1), np.take(fp, j + 1, axis=-1)
+    slope = (hi - lo) / (xp[j + 1] - xp[j])
+    inside = np.where(x == xp[j], lo, slope * (x - xp[j]) + lo)
+    last = np.take(fp, np.full_like(j, len(xp) - 1), axis=-1)
+    return np.where(x < xp[0], first, np.where(x >= xp[-1], last, inside))
+
+
 def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:
-    """(distances m, curvatures 1/m) of the path ahead, from the decoded observation, or
-    None if the task observes no curvature (the line task)."""
+    """(distances (k,) m, curvatures 1/m: (k,), or (n, k) for a batch) of the path ahead,
+    from the decoded observation, or None if the task observes no curvature (the line
+    task)."""
     if "curvature" not in m.values:
         return None
     present = [(d, m.values[name]) for name, d in CURVATURE_PREVIEW if name in m.values]
     distances, curvatures = zip(*present, strict=True)
-    return np.array(distances), np.array(curvatures)
+    return np.array(distances), np.stack(curvatures, axis=-1).astype(np.float64)
 
 
-def curvature_ahead(m: Measurement, distance: float) -> float | None:
-    """1/m, the path's curvature ``distance`` m ahead of the foot point, interpolated
-    linearly in the preview (held beyond its last point); None on the line task."""
+def curvature_ahead(m: Measurement, distance: float) -> float | np.ndarray | None:
+    """1/m, the path's curvature ``distance`` m ahead of the foot point (a float, or (n,)
+    for a batch), interpolated linearly in the preview (held beyond its last point); None
+    on the line task."""
     preview = curvature_preview(m)
     if preview is None:
         return None
-    return float(np.interp(distance, *preview))
+    curvature = interp_rows(distance, *preview)
+    return float(curvature) if curvature.ndim == 0 else curvature
 
 
 def check_observation(obs: Any, n_observations: int) -> np.ndarray:
@@ -176,35 +204,92 @@ def check_observation(obs: Any, n_observations: int) -> np.ndarray:
     return array
 
 
-def decode(obs: Any, settings: EnvSettings) -> Measurement:
-    """Undo the env's observation scaling, term by term (each term's ``decode``)."""
+def check_observations(obs: Any, n_observations: int) -> tuple[np.ndarray, bool]:
+    """``obs`` as float64 (n, n_observations) and whether it was one observation
+    (n_observations,) rather than a batch; ValueError for another shape or non-finite."""
+    try:
+        array = np.asarray(obs, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.full(n_observations + 1, np.nan)
+    single = array.ndim == 1
+    if (array.shape[-1:] != (n_observations,) or array.ndim not in (1, 2)
+            or not array.size or not np.all(np.isfinite(array))):
+        raise ValueError(
+            f"obs must be one observation of {n_observations} finite numbers or a batch "
+            f"(n, {n_observations}) of them, got {obs!r}")
+    return (array[None] if single else array), single
+
+
+def pairs(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Columns (n,) and (n,) side by side: (n, 2) (``np.stack`` costs more per call)."""
+    out = np.empty((len(first), 2))
+    out[:, 0] = first
+    out[:, 1] = second
+    return out
+
+
+def decode_rows(obs: np.ndarray, settings: EnvSettings) -> Measurement:
+    """:func:`decode` of a checked batch, float64 (n, n_obs): every field with a leading
+    row axis."""
     terms = settings.observation_terms
-    o = check_observation(obs, len(terms))
     values = {}
     for k, term in enumerate(terms):
         if term.decode is not None:
-            values[term.name] = term.decode(o[k], term.params, settings.v_ref,
+            values[term.name] = term.decode(obs[:, k], term.params, settings.v_ref,
                                             settings.params.r)
     index = settings.observation_index
     return Measurement(
         cross_track_error=values["cross_track_error"],
-        heading_error=math.atan2(o[index["sin_heading_error"]],
-                                 o[index["cos_heading_error"]]),
+        heading_error=np.arctan2(obs[:, index["sin_heading_error"]],
+                                 obs[:, index["cos_heading_error"]]),
         speed=values["speed_error"],
         yaw_rate=values["yaw_rate"],
-        wheel_rates=np.array([values["wheel_rate_1"], values["wheel_rate_2"]]),
-        currents=np.array([values["current_1"], values["current_2"]]),
-        previous_action=np.array([values["previous_action_1"], values["previous_action_2"]]),
+        wheel_rates=pairs(values["wheel_rate_1"], values["wheel_rate_2"]),
+        currents=pairs(values["current_1"], values["current_2"]),
+        previous_action=pairs(values["previous_action_1"], values["previous_action_2"]),
         cross_track_integral=values["cross_track_integral"],
         values=values,
     )
 
 
+def decode(obs: Any, settings: EnvSettings) -> Measurement:
+    """Undo the env's observation scaling, term by term (each term's ``decode``), for one
+    observation (fields as :class:`Measurement` lists them) or a batch (n, n_obs)."""
+    rows, single = check_observations(obs, len(settings.observation_terms))
+    m = decode_rows(rows, settings)
+    if not single:
+        return m
+    first = {field.name: getattr(m, field.name)[0]
+             for field in dataclasses.fields(Measurement) if field.name != "values"}
+    return Measurement(**{name: value if isinstance(value, np.ndarray) else float(value)
+                          for name, value in first.items()},
+                       values={name: float(v[0]) for name, v in m.values.items()})
+
+
+class RowMemory(Protocol):
+    """Per-row memory of an agent (:meth:`Agent.remember`), e.g. an integrator per robot.
+
+    ``start(n)`` makes it new for n rows, ``reset(rows)`` forgets the given rows (int64
+    indices), ``state()`` lists its per-row arrays (leading axis: the rows) and
+    ``set_state(arrays)`` replaces them (e.g. by a subset of the rows, for
+    ``Agent.act(obs, rows)``).
+    """
+
+    def start(self, n: int) -> None: ...
+
+    def reset(self, rows: np.ndarray) -> None: ...
+
+    def state(self) -> list[np.ndarray]: ...
+
+    def set_state(self, arrays: list[np.ndarray]) -> None: ...
+
+
 class Integrator:
-    """A clamped integral of a measured signal, int x dt, for the agents' integral action.
+    """Clamped integrals of a measured signal, int x dt, one per row, for the agents'
+    integral action (a :class:`RowMemory`).
 
     Updated the way the env keeps its cross-track integral: after each step, i.e. not on
-    the first ``update`` after :meth:`reset` (the observation of the reset state). The
+    a row's first ``update`` after a reset (the observation of the reset state). The
     signal is integrated only while |x| <= ``band`` (conditional integration, an
     anti-windup: large transients, such as a start 0.5 m off the line, do not wind it
     up) and the integral is clipped to +-``limit``.
@@ -216,22 +301,78 @@ class Integrator:
         if not (isinstance(band, (int, float)) and band > 0):
             raise ValueError(f"band must be a number > 0 (or inf), got {band!r}")
         self.band = float(band)
-        self.reset()
+        self.start(1)
 
-    def reset(self) -> None:
-        self.value = 0.0
-        self._started = False
+    def start(self, n: int) -> None:
+        """n new rows: integrals 0, not started."""
+        self.value = np.zeros(n)
+        self._started = np.zeros(n, dtype=bool)
 
-    def update(self, x: float) -> float:
-        """Add x * dt (if |x| <= band and this is not the first call); the integral."""
-        if self._started and abs(x) <= self.band:
-            self.value = min(max(self.value + x * self.dt, -self.limit), self.limit)
-        self._started = True
+    def reset(self, rows: np.ndarray | None = None) -> None:
+        """Forget ``rows`` (indices or a mask; all if None)."""
+        rows = slice(None) if rows is None else rows
+        self.value[rows] = 0.0
+        self._started[rows] = False
+
+    def state(self) -> list[np.ndarray]:
+        return [self.value, self._started]
+
+    def set_state(self, arrays: list[np.ndarray]) -> None:
+        self.value, self._started = arrays
+
+    def update(self, x: np.ndarray) -> np.ndarray:
+        """Add x * dt where |x| <= band and the row has started, x (n,); the integrals (n,)."""
+        added = np.minimum(np.maximum(self.value + x * self.dt, -self.limit), self.limit)
+        self.value = np.where(self._started & (np.abs(x) <= self.band), added, self.value)
+        self._started[:] = True
         return self.value
+
+
+class RowArray:
+    """A per-row array ``value`` (n, *shape), ``fill`` when new (a :class:`RowMemory`)."""
+
+    def __init__(self, shape: tuple[int, ...] = (), fill: float = 0.0) -> None:
+        self.shape, self.fill = tuple(shape), float(fill)
+        self.start(1)
+
+    def start(self, n: int) -> None:
+        self.value = np.full((n, *self.shape), self.fill)
+
+    def reset(self, rows: np.ndarray) -> None:
+        self.value[rows] = self.fill
+
+    def state(self) -> list[np.ndarray]:
+        return [self.value]
+
+    def set_state(self, arrays: list[np.ndarray]) -> None:
+        (self.value,) = arrays
+
+
+def row_indices(rows: Any, n: int | None) -> np.ndarray:
+    """``rows`` (an index, indices or a boolean mask of n) as int64 indices, or ValueError
+    (n None: any number of rows)."""
+    array = np.asarray(rows)
+    if array.dtype == np.bool_:
+        if array.ndim != 1 or (n is not None and array.shape != (n,)):
+            raise ValueError(f"rows as a mask must have shape ({n},), got {array.shape}")
+        return np.flatnonzero(array)
+    if array.ndim > 1 or (array.size and not np.issubdtype(array.dtype, np.integer)):
+        raise ValueError(f"rows must be row indices or a boolean mask, got {rows!r}")
+    indices = np.atleast_1d(array).astype(np.int64)
+    if np.any(indices < 0) or (n is not None and np.any(indices >= n)):
+        raise ValueError(f"rows must be in 0..{'n - 1' if n is None else n - 1}, got "
+                         f"{indices.tolist()}")
+    return indices
 
 
 class Agent(abc.ABC):
     """A controller for a diffdrive-gym task: ``reset()`` per episode, ``act(obs)`` per step.
+
+    ``act`` takes one observation (n_obs,) and returns (2,), or a batch (n, n_obs) (a
+    vector env's) and returns (n, 2), with the agent's memory kept per row: the rows
+    must stay the same robots from one call to the next. ``reset()`` forgets every row
+    (the next ``act`` may bring any number of rows); ``reset(rows)`` forgets only those
+    (indices or a boolean mask), e.g. the envs a vector env has just restarted.
 
     Args:
         env: the env the agent will run in (single, vector, SB3 adapter, or a wrapper):
@@ -239,6 +380,9 @@ class Agent(abc.ABC):
         v_ref, v_max, control_dt, params, hub_force: without an env, the settings of the
             default line env to change (m/s, V, s, RobotParams or dict, "wheel"/"post");
             with an env they must not be given (the env's are used).
+
+    A subclass implements :meth:`act_rows` and registers its per-row memory with
+    :meth:`remember`.
     """
 
     name: str = "agent"
@@ -264,33 +408,113 @@ class Agent(abc.ABC):
         else:
             self.settings = EnvSettings(LineTask().replace(**overrides),
                                         RobotParams.coerce(params), hub_force or "wheel")
+        self._memories: list[RowMemory] = []
+        self.n_rows: int | None = None
+        """Rows of the batch the agent acts on (None: any, until the next ``act``)."""
 
     @property
     def n_observations(self) -> int:
         return len(self.settings.observation_names)
 
-    @abc.abstractmethod
-    def reset(self) -> None:
-        """Forget the previous episode (integrators, memory). Call after ``env.reset``."""
+    def remember(self, memory: T) -> T:
+        """Register per-row memory (:class:`RowMemory`, or another agent this one runs)
+        for :meth:`reset` and :meth:`act` to manage; returns it."""
+        self._memories.append(memory)
+        return memory
+
+    def reset(self, rows: Any = None) -> None:
+        """Forget the previous episode (integrators, memory) of every row, or of ``rows``
+        (indices or a boolean mask over the batch). Call after ``env.reset``."""
+        if rows is None:
+            self.n_rows = None
+            return
+        if self.n_rows is None:  # every row is new already
+            row_indices(rows, None)
+            return
+        indices = row_indices(rows, self.n_rows)
+        for memory in self._memories:
+            memory.reset(indices)
+
+    def act(self, obs: np.ndarray, rows: Any = None) -> np.ndarray:
+        """The action for one observation (n_obs,): float32 (2,), or for a batch
+        (n, n_obs): float32 (n, 2), in [-1, 1].
+
+        ``rows`` (indices or a boolean mask): ``obs`` holds only these rows of the batch
+        the agent acts on (one observation per row, in order); the other rows' memory is
+        left as it is (e.g. an episode's last observation, or a restarted env's first).
+        """
+        batch, single = check_observations(obs, self.n_observations)
+        if rows is None:
+            if self.n_rows is None:
+                self.start(len(batch))
+            elif len(batch) != self.n_rows:
+                raise ValueError(f"obs has {len(batch)} row(s), but the agent holds the memory "
+                                 f"of {self.n_rows}: call reset() before acting on another "
+                                 "batch")
+            actions = self.act_rows(batch)
+        else:
+            if self.n_rows is None:
+                raise ValueError("act(obs, rows) acts on rows of a batch: act on the whole "
+                                 "batch first (or start(n))")
+            indices = row_indices(rows, self.n_rows)
+            if len(indices) != len(batch):
+                raise ValueError(f"obs has {len(batch)} row(s) for {len(indices)} rows")
+            actions = self._act_on(indices, batch)
+        return actions[0] if single else actions
+
+    def _act_on(self, indices: np.ndarray, batch: np.ndarray) -> np.ndarray:
+        """act_rows on the rows ``indices`` only: their memory in, the result written back."""
+        full = self.state()
+        n_rows = self.n_rows
+        self.set_state([array[indices] for array in full])
+        try:
+            return self.act_rows(batch)
+        finally:
+            for array, part in zip(full, self.state(), strict=True):
+                array[indices] = part
+            self.set_state(full)
+            self.n_rows = n_rows
+
+    # An agent is itself row memory, so that one agent may run another (PPO its LQR).
+
+    def start(self, n: int) -> None:
+        """Make every row's memory new for a batch of n rows."""
+        for memory in self._memories:
+            memory.start(n)
+        self.n_rows = n
+
+    def state(self) -> list[np.ndarray]:
+        """The row numbers, then the per-row arrays of every memory, in order."""
+        rows = np.arange(self.n_rows or 0)
+        return [rows, *(array for memory in self._memories for array in memory.state())]
+
+    def set_state(self, arrays: list[np.ndarray]) -> None:
+        self.n_rows = len(arrays[0])
+        at = 1
+        for memory in self._memories:
+            count = len(memory.state())
+            memory.set_state(list(arrays[at:at + count]))
+            at += count
 
     @abc.abstractmethod
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The action for the single env's observation ``obs``: float32 (2,) in [-1, 1]."""
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        """The actions for a checked batch, float64 (n, n_obs): float32 (n, 2) in [-1, 1]."""
 
-    def turn_wheel_rates(self, speed: float, curvature: float) -> np.ndarray:
-        """rad/s (2,), the wheel-rate offsets (phi1', phi2') - speed / r that drive an arc
-        of ``curvature`` (1/m, left > 0) at ``speed`` (m/s).
+    def turn_wheel_rates(self, speed: float, curvature: Any) -> np.ndarray:
+        """rad/s (2,) (or (n, 2) for curvatures (n,)), the wheel-rate offsets (phi1',
+        phi2') - speed / r that drive an arc of ``curvature`` (1/m, left > 0) at ``speed``
+        (m/s).
 
         Yaw rate = speed * curvature = r (phi1' - phi2') / (2 w) (wheel 1 at -w R.y, on
         the right, faster for a left turn), so phi1' - phi2' = 2 w speed curvature / r,
         split evenly: +-w speed curvature / r.
         """
         p = self.settings.params
-        half = p.w * speed * curvature / p.r
-        return np.array([half, -half])
+        half = np.asarray(p.w * speed * curvature / p.r)
+        return np.stack([half, -half], axis=-1)
 
     def feedforward_volts(self, wheel_rates: np.ndarray) -> np.ndarray:
-        """V (2,), the steady-state voltages V_i = K_i phi_i' of the nominal motors.
+        """V (..., 2), the steady-state voltages V_i = K_i phi_i' of the nominal motors.
 
         In steady straight driving the motors carry no current (no friction in the
         model), so the back-EMF K phi' is all the voltage.
@@ -299,6 +523,6 @@ class Agent(abc.ABC):
         return np.array([p.K1, p.K2]) * np.asarray(wheel_rates, dtype=np.float64)
 
     def to_action(self, volts: np.ndarray) -> np.ndarray:
-        """Voltages (2,) V as the env's action: float32 (2,), V / v_max clipped to [-1, 1]."""
+        """Voltages (..., 2) V as the env's action: float32, V / v_max clipped to [-1, 1]."""
         action = np.asarray(volts, dtype=np.float64) / self.settings.v_max
-        return np.clip(action, -1.0, 1.0).astype(np.float32)
+        return np.minimum(np.maximum(action, -1.0), 1.0).astype(np.float32)

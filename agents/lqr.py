@@ -15,7 +15,7 @@ from agents.base import (
     EnvSettings,
     Integrator,
     curvature_ahead,
-    decode,
+    decode_rows,
 )
 from diffdrive_gym.simulation.layout import STATE_NAMES
 from diffdrive_gym.simulation.linearize import LinearModel, linearize
@@ -184,8 +184,10 @@ class LQRAgent(Agent):
     zero-order-hold model is exact at the sampling instants, so the DARE gain is optimal
     and stabilising for the loop as it actually runs (largest pole modulus 0.95).
 
-    Per step: z from the observation, V = V0 - gain @ z, action = V / v_max clipped to
-    [-1, 1]. The integrators are the agent's own, reset by :meth:`reset`, with
+    Per step: z from the observation, V = V0 - gain @ z (each product summed in z's
+    order, as the C export does, so a row's action does not depend on the batch it is
+    in), action = V / v_max clipped to [-1, 1]. The integrators are the agent's own, one
+    per row of a batch, reset by :meth:`reset`, with
     anti-windup: the cross-track error is integrated only while abs(e) <=
     ``integral_band`` m (0.1; a 0.5 m start would otherwise wind it up and overshoot
     the line by about 12 cm instead of 2 to 3 cm) and the integral is clipped to +-2 m s
@@ -220,30 +222,27 @@ class LQRAgent(Agent):
         self.weights = weights = coerce_dataclass(LQRWeights, weights, "weights")
         self.design = design(self.settings, weights)
         dt = self.settings.control_dt
-        self.cross_track_integral = Integrator(
-            dt, INTEGRAL_LIMIT, positive_number("integral_band", integral_band))
-        self.speed_integral = Integrator(dt, self.SPEED_INTEGRAL_LIMIT)
-        self._z = np.zeros(len(ERROR_STATES) + len(INTEGRAL_STATES))
+        self.cross_track_integral = self.remember(Integrator(
+            dt, INTEGRAL_LIMIT, positive_number("integral_band", integral_band)))
+        self.speed_integral = self.remember(Integrator(dt, self.SPEED_INTEGRAL_LIMIT))
 
-    def reset(self) -> None:
-        self.cross_track_integral.reset()
-        self.speed_integral.reset()
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        m = decode(obs, self.settings)
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        m = decode_rows(obs, self.settings)
         s, d = self.settings, self.design
-        z = self._z
+        z = np.empty((len(obs), len(ERROR_STATES) + len(INTEGRAL_STATES)))
         curvature = curvature_ahead(m, self.curvature_lead)
-        z[0] = m.cross_track_error
-        z[1] = m.heading_error
+        z[:, 0] = m.cross_track_error
+        z[:, 1] = m.heading_error
         if curvature is None:  # line task
-            z[2:4] = m.wheel_rates - d.state[_RATES]
+            z[:, 2:4] = m.wheel_rates - d.state[_RATES]
         else:  # path task: deviations from the turn the path asks for
             turn = self.turn_wheel_rates(s.v_ref, curvature)
-            z[2:4] = m.wheel_rates - (d.state[_RATES] + turn)
-        z[4:6] = m.currents - d.state[_CURRENTS]
-        z[6] = self.cross_track_integral.update(m.cross_track_error)
-        z[7] = self.speed_integral.update(m.speed - s.v_ref)
+            z[:, 2:4] = m.wheel_rates - (d.state[_RATES] + turn)
+        z[:, 4:6] = m.currents - d.state[_CURRENTS]
+        z[:, 6] = self.cross_track_integral.update(m.cross_track_error)
+        z[:, 7] = self.speed_integral.update(m.speed - s.v_ref)
+        # gain @ z summed in z's order (BLAS's order depends on the batch size)
+        feedback = np.cumsum(z[:, None, :] * d.gain, axis=2)[:, :, -1]
         if curvature is None:
-            return self.to_action(d.volts - d.gain @ z)
-        return self.to_action(d.volts + self.feedforward_volts(turn) - d.gain @ z)
+            return self.to_action(d.volts - feedback)
+        return self.to_action(d.volts + self.feedforward_volts(turn) - feedback)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, check_observation
+from agents.base import Agent
 
 
 class OpenLoopAgent(Agent):
@@ -26,9 +26,5 @@ class OpenLoopAgent(Agent):
         rates = np.full(2, self.settings.wheel_rate)
         self._action = self.to_action(self.feedforward_volts(rates))
 
-    def reset(self) -> None:
-        """Nothing to forget."""
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        check_observation(obs, self.n_observations)
-        return self._action.copy()
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        return np.tile(self._action, (len(obs), 1))

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, Integrator, curvature_ahead, decode
+from agents.base import Agent, Integrator, curvature_ahead, decode_rows, pairs
 from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
@@ -82,7 +82,8 @@ class PIDAgent(Agent):
     (taken only while abs(e) <= ``integral_band``, clipped like the env's, obs 11, to
     +-2 m s; it cancels the yaw-rate bias of mismatched motors) and Z its speed integral
     (cancels the speed bias; bounded so that ki Z <= ``max_speed_correction`` v_ref).
-    Both are reset by :meth:`reset`. The voltages are clipped to +-v_max.
+    Both are reset by :meth:`reset`, one per row of a batch. The voltages are clipped to
+    +-v_max.
 
     On the path task (whose observation has the path's curvature) the yaw-rate command
     gains the feed-forward v_ref k, k the curvature ``curvature_lead`` m ahead of the
@@ -99,16 +100,13 @@ class PIDAgent(Agent):
         super().__init__(env, **settings)
         self.gains = gains = coerce_dataclass(PIDGains, gains, "gains")
         dt = self.settings.control_dt
-        self.cross_track_integral = Integrator(dt, INTEGRAL_LIMIT, gains.integral_band)
-        self.speed_integral = Integrator(
-            dt, gains.max_speed_correction * self.settings.v_ref / gains.speed_i)
+        self.cross_track_integral = self.remember(
+            Integrator(dt, INTEGRAL_LIMIT, gains.integral_band))
+        self.speed_integral = self.remember(Integrator(
+            dt, gains.max_speed_correction * self.settings.v_ref / gains.speed_i))
 
-    def reset(self) -> None:
-        self.cross_track_integral.reset()
-        self.speed_integral.reset()
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        m = decode(obs, self.settings)
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        m = decode_rows(obs, self.settings)
         g, s = self.gains, self.settings
         v_ref = s.v_ref
         # Lateral loop: heading reference from P + I, yaw rate from the heading error.
@@ -116,15 +114,16 @@ class PIDAgent(Agent):
         limit = math.sin(g.max_heading)
         demand = -(g.lateral_p * m.cross_track_error + g.lateral_i * integral) \
             / (g.lateral_d * v_ref)
-        yaw_rate = g.lateral_d * (min(max(demand, -limit), limit) - math.sin(m.heading_error))
+        yaw_rate = g.lateral_d * (np.minimum(np.maximum(demand, -limit), limit)
+                                 - np.sin(m.heading_error))
         curvature = curvature_ahead(m, g.curvature_lead)
         if curvature is not None:  # path task: the turn the path itself asks for
-            yaw_rate += v_ref * curvature
+            yaw_rate = yaw_rate + v_ref * curvature
         # Speed loop.
         speed_error = m.speed - v_ref
         speed_integral = self.speed_integral.update(speed_error)
         speed = v_ref - g.speed_p * speed_error - g.speed_i * speed_integral
         # Unicycle -> wheel rates: v = r (phi1' + phi2') / 2, yaw rate = r (phi1' - phi2') / 2w.
         half_track = s.params.w * yaw_rate
-        rates = np.array([speed + half_track, speed - half_track]) / s.params.r
+        rates = pairs(speed + half_track, speed - half_track) / s.params.r
         return self.to_action(self.feedforward_volts(rates))

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, check_observation
+from agents.base import Agent
 from agents.residual import check_residual, compose, make_base
 from diffdrive_gym.integrations.command_history import CommandBuffer, check_length
 
@@ -146,7 +146,12 @@ class PPOAgent(Agent):
     :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
     is given the observation, the LQR's command and the older residuals, and the action
     is the LQR's plus ``scale`` times the network's. :attr:`last_input` is what the
-    network was last given.
+    network was last given ((n_in,) for one observation, (n, n_in) for a batch).
+
+    The network runs compiled (:class:`agents.network.CompiledActor`: microseconds per
+    call, the same actions as SB3's deterministic ``predict`` to float32 rounding, and a
+    row's action independent of its batch); a policy it cannot express (not a plain MLP
+    actor, e.g. gSDE or another features extractor) runs through ``predict``.
     """
 
     name = "ppo"
@@ -172,10 +177,10 @@ class PPOAgent(Agent):
                 raise ValueError(f"{name} {str(path)!r} is not a file")
         self.model = PPO.load(model_path, device="cpu")
         self.command_history = read_command_history(model_path)
-        self._commands = (CommandBuffer(1, self.command_history)
+        self._commands = (self.remember(_Commands(1, self.command_history))
                           if self.command_history else None)
         self.residual = read_residual(model_path)
-        self.base = (make_base(self.residual["base"], env, **settings)
+        self.base = (self.remember(make_base(self.residual["base"], env, **settings))
                      if self.residual else None)
         self.last_input: np.ndarray | None = None
         self._check_trained_on(model_path)
@@ -186,6 +191,8 @@ class PPOAgent(Agent):
         self._clip = float(normalizer.clip_obs) if normalizer.norm_obs else np.inf
         self._normalize = bool(normalizer.norm_obs)
         self.model.policy.set_training_mode(False)
+        self.network = _compiled_actor(self.model, normalizer, model_path, stats_path)
+        """The compiled actor, or None (the policy runs through SB3's ``predict``)."""
 
     def _check_trained_on(self, model_path: Path) -> None:
         shape = self.model.observation_space.shape
@@ -220,13 +227,6 @@ class PPOAgent(Agent):
                 + ", ".join(f"{k}={trained.get(k)!r}" for k in differ)
                 + "; this env has " + ", ".join(f"{k}={here[k]!r}" for k in differ))
 
-    def reset(self) -> None:
-        """Forget the command history and the LQR's integrators (if the policy has them)."""
-        if self._commands is not None:
-            self._commands.clear()
-        if self.base is not None:
-            self.base.reset()
-
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """VecNormalize's observation transform, float32."""
         obs = np.asarray(obs, dtype=np.float64)
@@ -234,20 +234,63 @@ class PPOAgent(Agent):
             obs = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip)
         return obs.astype(np.float32)
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The deterministic action for one observation: float32 (2,) in [-1, 1]."""
-        obs = check_observation(obs, self.n_observations).astype(np.float32)
+    def act(self, obs: np.ndarray, rows: Any = None) -> np.ndarray:
+        """The deterministic action for one observation (n_obs,): float32 (2,), or for a
+        batch (n, n_obs): float32 (n, 2), in [-1, 1] (``rows``: see
+        :meth:`agents.base.Agent.act`). The command history and the LQR's integrators
+        (if the policy has them) are kept per row and forgotten by :meth:`reset`."""
+        action = super().act(obs, rows)
+        if action.ndim == 1:
+            self.last_input = self.last_input[0]
+        return action
+
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        obs = obs.astype(np.float32)
         parts = [obs]
         if self.base is not None:
             base = self.base.act(obs)
             parts.append(base)
-        inputs = np.concatenate(parts)
+        inputs = np.concatenate(parts, axis=1)
         if self._commands is not None:
-            inputs = self._commands.extend(inputs)[0]
+            inputs = self._commands.extend(inputs)
         self.last_input = inputs
-        action, _ = self.model.predict(self.normalize(inputs), deterministic=True)
+        if self.network is not None:
+            action = self.network(inputs)
+        else:
+            action, _ = self.model.predict(self.normalize(inputs), deterministic=True)
+            action = np.asarray(action, dtype=np.float32)
         if self._commands is not None:
             self._commands.push(action)
         if self.base is not None:
             return compose(base, action, self.residual["scale"])
-        return np.asarray(action, dtype=np.float32)
+        return action
+
+
+class _Commands(CommandBuffer):
+    """The command history of each row, as row memory (:class:`agents.base.RowMemory`)."""
+
+    def start(self, n: int) -> None:
+        CommandBuffer.__init__(self, n, self.length)
+
+    def reset(self, rows: np.ndarray) -> None:
+        self.clear(rows)
+
+    def state(self) -> list[np.ndarray]:
+        return [self._commands]
+
+    def set_state(self, arrays: list[np.ndarray]) -> None:
+        (self._commands,) = arrays
+        self.n = len(self._commands)
+
+
+def _compiled_actor(model: Any, normalizer: Any, model_path: Path,
+                    stats_path: Path) -> Any:
+    """The model's actor compiled (:class:`agents.network.CompiledActor`), or None if it
+    is not one the compiled actor can express (then ``predict`` runs it)."""
+    from agents.export.policy_weights import policy_weights
+    from agents.network import CompiledActor
+
+    try:
+        return CompiledActor(policy_weights(model, normalizer, model_path, stats_path))
+    except ValueError:
+        return None

@@ -16,12 +16,19 @@ paths (the preview is piecewise linear where the path's curvature is).
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, Integrator, curvature_preview, decode
+from agents.base import (
+    Agent,
+    Integrator,
+    RowArray,
+    curvature_preview,
+    decode_rows,
+    interp_rows,
+    pairs,
+)
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
 
@@ -55,52 +62,79 @@ class PurePursuitGains:
                              f"{self.step!r} with lookahead={self.lookahead!r}")
 
 
-def local_path(distances: np.ndarray, curvatures: np.ndarray, length: float,
+def path_points(length: Any, step: float) -> np.ndarray | int:
+    """How many points (int, or int64 (n,) for lengths (n,)) :func:`local_path` samples to
+    reach ``length`` m ahead at ``step`` m: ceil(length / step) + 1, at least 2."""
+    count = np.maximum(2, np.ceil(np.asarray(length) / step).astype(np.int64) + 1)
+    return int(count) if count.ndim == 0 else count
+
+
+def local_path(distances: np.ndarray, curvatures: np.ndarray, length: Any,
                step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points (s m, x m, y m) of the path from its foot point to ``length`` m ahead, in
     the frame with the foot point at the origin and the tangent along +x.
 
     The curvature is ``curvatures`` at ``distances`` (1/m at m), linear in between and
     held beyond the ends; headings and positions are integrated with the trapezoid rule
-    (heading exact for piecewise-linear curvature; positions to O(step^2)).
+    (heading exact for piecewise-linear curvature; positions to O(step^2)). For a batch,
+    ``curvatures`` (n, k) and ``length`` (n,): s (m,) and x, y (n, m) reach the longest
+    length; row j's first :func:`path_points` (length[j], step) points are its own path
+    (the same numbers as for that row alone).
     """
-    n = max(2, math.ceil(length / step) + 1)
-    s = np.linspace(0.0, (n - 1) * step, n)
-    k = np.interp(s, distances, curvatures)
-    heading = np.concatenate([[0.0], np.cumsum(0.5 * step * (k[1:] + k[:-1]))])
-    c, sn = np.cos(heading), np.sin(heading)
-    x = np.concatenate([[0.0], np.cumsum(0.5 * step * (c[1:] + c[:-1]))])
-    y = np.concatenate([[0.0], np.cumsum(0.5 * step * (sn[1:] + sn[:-1]))])
-    return s, x, y
+    s = np.arange(int(np.max(path_points(length, step)))) * step
+    k = interp_rows(s, distances, curvatures)
+
+    def trapezoid(values: np.ndarray) -> np.ndarray:
+        steps = np.cumsum(0.5 * step * (values[..., 1:] + values[..., :-1]), axis=-1)
+        return np.concatenate([np.zeros((*values.shape[:-1], 1)), steps], axis=-1)
+
+    heading = trapezoid(k)
+    return s, trapezoid(np.cos(heading)), trapezoid(np.sin(heading))
 
 
-def pursuit_curvature(x: np.ndarray, y: np.ndarray, cross_track: float, heading: float,
-                      lookahead: float) -> float:
+def pursuit_curvature(x: np.ndarray, y: np.ndarray, cross_track: Any, heading: Any,
+                      lookahead: float, count: Any = None) -> Any:
     """1/m, the curvature of the arc from the robot (at (0, cross_track) m, heading rad
     against +x) through the look-ahead point, tangent to the robot's heading.
 
     The look-ahead point is the first path point (x, y) at ``lookahead`` m from the
     robot, interpolated linearly between samples; if the robot is farther than that from
     the path's start point, the path point ``lookahead`` m along it is used instead.
+    One path (m,) and a float, or a batch: x, y (n, m), cross_track and heading (n,),
+    ``count`` (n,) the points of each row's path (default all m); returns (n,).
     """
-    distance = np.hypot(x, y - cross_track)
-    beyond = np.flatnonzero(distance >= lookahead)
-    if len(beyond) == 0:
-        j, f = len(x) - 1, 0.0  # the reconstruction is too short: take its end
-    elif beyond[0] == 0:  # farther than lookahead from the path: aim along it
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
-        j = min(int(np.searchsorted(arc, lookahead)), len(x) - 1)
-        f = 0.0
-    else:
-        j = int(beyond[0])
-        d0, d1 = distance[j - 1], distance[j]
-        f = (d1 - lookahead) / (d1 - d0) if d1 > d0 else 0.0
-    tx = x[j] - f * (x[j] - x[j - 1]) if f else x[j]
-    ty = y[j] - f * (y[j] - y[j - 1]) if f else y[j]
-    dx, dy = tx, ty - cross_track
-    c, s = math.cos(heading), math.sin(heading)
+    single = np.ndim(x) == 1
+    x, y = np.atleast_2d(x), np.atleast_2d(y)
+    e = np.atleast_1d(np.asarray(cross_track, dtype=np.float64))
+    heading = np.atleast_1d(np.asarray(heading, dtype=np.float64))
+    n, m = x.shape
+    count = np.full(n, m) if count is None else np.atleast_1d(count)
+    rows = np.arange(n)
+    valid = np.arange(m) < count[:, None]
+    distance = np.hypot(x, y - e[:, None])
+    beyond = valid & (distance >= lookahead)
+    first = np.argmax(beyond, axis=1)
+    found = beyond[rows, first]
+    # farther than lookahead from the path: aim at the point lookahead along it
+    arc = np.concatenate([np.zeros((n, 1)),
+                          np.cumsum(np.hypot(np.diff(x), np.diff(y)), axis=1)], axis=1)
+    along = valid & (arc >= lookahead)
+    reached = np.where(along.any(axis=1), np.argmax(along, axis=1), count)
+    j = np.where(~found, count - 1,  # the reconstruction is too short: take its end
+                 np.where(first == 0, np.minimum(reached, count - 1), first))
+    between = found & (first > 0)
+    previous = np.maximum(j - 1, 0)
+    d0, d1 = distance[rows, previous], distance[rows, j]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(between & (d1 > d0), (d1 - lookahead) / (d1 - d0), 0.0)
+    xj, yj = x[rows, j], y[rows, j]
+    tx = np.where(f != 0, xj - f * (xj - x[rows, previous]), xj)
+    ty = np.where(f != 0, yj - f * (yj - y[rows, previous]), yj)
+    dx, dy = tx, ty - e
+    c, s = np.cos(heading), np.sin(heading)
     lateral = -s * dx + c * dy  # the target's offset to the robot's left
-    return 2.0 * lateral / max(dx * dx + dy * dy, 1e-9)
+    kappa = 2.0 * lateral / np.maximum(dx * dx + dy * dy, 1e-9)
+    return float(kappa[0]) if single else kappa
 
 
 class PurePursuitAgent(Agent):
@@ -131,33 +165,32 @@ class PurePursuitAgent(Agent):
         super().__init__(env, **settings)
         self.gains = gains = coerce_dataclass(PurePursuitGains, gains, "gains")
         dt = self.settings.control_dt
-        self.yaw_integral = Integrator(dt, gains.max_yaw_correction / gains.yaw_rate_i)
-        self.speed_integral = Integrator(
-            dt, gains.max_speed_correction * self.settings.v_ref / gains.speed_i)
+        self.yaw_integral = self.remember(
+            Integrator(dt, gains.max_yaw_correction / gains.yaw_rate_i))
+        self.speed_integral = self.remember(Integrator(
+            dt, gains.max_speed_correction * self.settings.v_ref / gains.speed_i))
         self._straight = (np.array([0.0]), np.array([0.0]))
-        self._previous_yaw_rate = 0.0
+        self._previous_yaw_rate = self.remember(RowArray())
 
-    def reset(self) -> None:
-        self.yaw_integral.reset()
-        self.speed_integral.reset()
-        self._previous_yaw_rate = 0.0
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        m = decode(obs, self.settings)
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        m = decode_rows(obs, self.settings)
         g, s = self.gains, self.settings
         v_ref = s.v_ref
         distances, curvatures = curvature_preview(m) or self._straight
-        length = g.lookahead + abs(m.cross_track_error) + g.step
-        _, x, y = local_path(distances, curvatures, length, g.step)
-        kappa = pursuit_curvature(x, y, m.cross_track_error, m.heading_error, g.lookahead)
+        length = g.lookahead + np.abs(m.cross_track_error) + g.step
+        _, x, y = local_path(distances, np.broadcast_to(curvatures, (len(obs),
+                                                                     len(distances))),
+                             length, g.step)
+        kappa = pursuit_curvature(x, y, m.cross_track_error, m.heading_error, g.lookahead,
+                                  path_points(length, g.step))
         pursuit = v_ref * kappa
-        correction = g.yaw_rate_i * self.yaw_integral.update(self._previous_yaw_rate
+        correction = g.yaw_rate_i * self.yaw_integral.update(self._previous_yaw_rate.value
                                                              - m.yaw_rate)
-        self._previous_yaw_rate = pursuit
+        self._previous_yaw_rate.value = pursuit
         yaw_rate = pursuit + correction
         speed_error = m.speed - v_ref
         speed = v_ref - g.speed_p * speed_error - g.speed_i * self.speed_integral.update(
             speed_error)
         half_track = s.params.w * yaw_rate
-        rates = np.array([speed + half_track, speed - half_track]) / s.params.r
+        rates = pairs(speed + half_track, speed - half_track) / s.params.r
         return self.to_action(self.feedforward_volts(rates))

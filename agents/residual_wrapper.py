@@ -24,9 +24,10 @@ class LQRResidual(VecEnvWrapper):
     Observations: the wrapped one (n_obs,) followed by the LQR's command for it (2,), in
     [-1, 1]; ``terminal_observation`` of an ending episode likewise (the LQR's command
     for the last observation). Actions: the residual r, clipped to [-1, 1]; the env is
-    given :func:`compose` (base, r, scale). One LQR per env, reset at every episode
-    start (``reset``, an autoreset, ``env_method("reset")``, which returns what the
-    wrapped env returns, as for every SB3 wrapper). Put it directly on the
+    given :func:`compose` (base, r, scale). One LQR agent acts on the whole batch, with
+    its integrators per env (the same actions as one LQR per env), each env's reset at
+    every episode start (``reset``, an autoreset, ``env_method("reset")``, which returns
+    what the wrapped env returns, as for every SB3 wrapper). Put it directly on the
     diffdrive-gym ``VecEnv`` (under ``CommandHistory`` and ``VecNormalize``): the LQR
     reads the env's raw observations.
 
@@ -42,7 +43,7 @@ class LQRResidual(VecEnvWrapper):
         self.scale = check_scale("scale", scale)
         super().__init__(venv, observation_space=appended_observation_space(
             venv, 2, "LQRResidual"))
-        self._bases = [make_base(self.base_name, venv) for _ in range(venv.num_envs)]
+        self._base = make_base(self.base_name, venv)
         self._base_actions = np.zeros((venv.num_envs, 2), dtype=np.float32)
 
     @property
@@ -50,17 +51,14 @@ class LQRResidual(VecEnvWrapper):
         """What ``model.json`` records under ``residual``."""
         return {"base": self.base_name, "scale": self.scale}
 
-    def _with_base(self, obs: np.ndarray, rows: Any = None) -> np.ndarray:
-        rows = range(self.num_envs) if rows is None else rows
-        for j in rows:
-            self._base_actions[j] = self._bases[j].act(obs[j])
+    def _with_base(self, obs: np.ndarray) -> np.ndarray:
+        self._base_actions = self._base.act(obs)
         return np.concatenate([np.asarray(obs, dtype=np.float32), self._base_actions],
                               axis=1)
 
     def reset(self) -> VecEnvObs:
         obs = self.venv.reset()
-        for base in self._bases:
-            base.reset()
+        self._base.reset()
         return self._with_base(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -68,12 +66,16 @@ class LQRResidual(VecEnvWrapper):
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, reward, dones, infos = self.venv.step_wait()
-        for j in np.flatnonzero(dones):
-            if "terminal_observation" in infos[j]:
-                last = np.asarray(infos[j]["terminal_observation"], dtype=np.float32)
-                infos[j]["terminal_observation"] = np.concatenate(
-                    [last, self._bases[j].act(last)])
-            self._bases[j].reset()
+        ended = np.flatnonzero(dones)
+        last = [j for j in ended if "terminal_observation" in infos[j]]
+        if last:  # the LQR's command for each ending episode's last observation
+            observations = np.array([infos[j]["terminal_observation"] for j in last],
+                                    dtype=np.float32)
+            commands = self._base.act(observations, rows=last)
+            for j, observation, command in zip(last, observations, commands, strict=True):
+                infos[j]["terminal_observation"] = np.concatenate([observation, command])
+        if len(ended):
+            self._base.reset(ended)
         return self._with_base(obs), reward, dones, infos
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
@@ -81,7 +83,9 @@ class LQRResidual(VecEnvWrapper):
         result = self.venv.env_method(method_name, *method_args, indices=indices,
                                       **method_kwargs)
         if method_name == "reset":  # those episodes start again, from the returned obs
-            for j, obs in zip(self._get_indices(indices), result, strict=True):
-                self._bases[j].reset()
-                self._base_actions[j] = self._bases[j].act(obs)
+            rows = list(self._get_indices(indices))
+            if self._base.n_rows is None:
+                self._base.start(self.num_envs)
+            self._base.reset(rows)
+            self._base_actions[rows] = self._base.act(np.array(result), rows=rows)
         return result

@@ -107,7 +107,8 @@ def test_reset_forgets_the_integrators(env: gym.Env, name: str) -> None:
 
 
 @pytest.mark.parametrize("name", CLASSICAL)
-@pytest.mark.parametrize("obs", [np.zeros(11), np.zeros((1, 12)), [np.nan] * 12, "obs"])
+@pytest.mark.parametrize("obs", [np.zeros(11), np.zeros((2, 1, 12)), np.zeros((0, 12)),
+                                 [np.nan] * 12, "obs"])
 def test_act_rejects_bad_observations(name: str, obs) -> None:
     with pytest.raises(ValueError, match="obs"):
         make_agent(name).act(obs)

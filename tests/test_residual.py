@@ -160,7 +160,9 @@ def residual_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_training_records_the_residual_and_the_agent_runs_the_lqr(residual_run: Path) -> None:
     """The metadata names the LQR and the scale; PPOAgent on the plain env acts as SB3
-    does on the wrapped, normalised env, step by step over two seeded episodes."""
+    does on the wrapped, normalised env, step by step over two seeded episodes: the LQR
+    exactly, the network (compiled, agents.network) to float32 rounding; both envs are
+    driven by the agent's network output, so they stay the same."""
     model_path = residual_run / "model.zip"
     recorded = json.loads(metadata_path(model_path).read_text())
     assert recorded["residual"] == {"base": "lqr", "scale": 0.5}
@@ -182,10 +184,13 @@ def test_training_records_the_residual_and_the_agent_runs_the_lqr(residual_run: 
             residual, _ = model.predict(reference_obs, deterministic=True)
             base = reference.venv.venv._base_actions[0].copy()
             action = agent.act(obs)
-            np.testing.assert_array_equal(action, compose(base, residual[0], 0.5))
+            np.testing.assert_array_equal(agent.last_input[None], reference.get_original_obs())
+            network = agent.network(agent.last_input[None])
+            assert np.abs(network - np.clip(residual, -1, 1)).max() <= 1e-6
+            np.testing.assert_array_equal(action, compose(base, network[0], 0.5))
             changed += int(np.any(action != base))
             obs, *_ = env.step(action)
-            reference_obs, *_ = reference.step(residual)
+            reference_obs, *_ = reference.step(network)
     assert changed > 0  # the network's output reached the robot
 
 

@@ -184,18 +184,34 @@ def load_policy_weights(
     if either file is missing or not what it should be, or if the policy is not a plain
     MLP actor-critic with a Box action.
     """
-    import gymnasium as gym
-    import torch.nn as nn
     from stable_baselines3 import PPO
-    from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.torch_layers import FlattenExtractor
 
     path = check_ppo_file(model_path)
     stats = Path(stats_path) if stats_path is not None else default_stats_path(path)
     if not stats.is_file():
         raise ValueError(f"policy statistics {str(stats)!r} (VecNormalize pickle) is not a file")
     model = PPO.load(path, device="cpu")
+    with open(stats, "rb") as handle:
+        try:
+            normalizer = pickle.load(handle)
+        except Exception as error:  # noqa: BLE001 - any unpickling failure means a bad file
+            raise ValueError(f"policy statistics {str(stats)!r} could not be read: {error}") \
+                from None
+    return policy_weights(model, normalizer, path, stats)
+
+
+def policy_weights(model: object, normalizer: object, path: str | os.PathLike,
+                   stats: str | os.PathLike) -> PolicyWeights:
+    """:func:`load_policy_weights` of a loaded SB3 PPO ``model`` and its unpickled
+    ``VecNormalize`` (``path``, ``stats``: the files they came from, for the metadata
+    beside the model and the messages)."""
+    import gymnasium as gym
+    import torch.nn as nn
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    path = Path(path)
     policy = model.policy
     if not isinstance(policy, ActorCriticPolicy):
         raise ValueError(f"policy {str(path)!r}: {type(policy).__name__} is not an "
@@ -228,12 +244,6 @@ def load_policy_weights(
         hidden.append(Layer(*pending, "identity"))
     action = Layer(*_dense(policy.action_net), "identity")
 
-    with open(stats, "rb") as handle:
-        try:
-            normalizer = pickle.load(handle)
-        except Exception as error:  # noqa: BLE001 - any unpickling failure means a bad file
-            raise ValueError(f"policy statistics {str(stats)!r} could not be read: {error}") \
-                from None
     if not hasattr(normalizer, "obs_rms") or not hasattr(normalizer, "norm_obs"):
         raise ValueError(f"policy statistics {str(stats)!r} is not a VecNormalize pickle")
     n_obs = space.shape[0]
