@@ -3,12 +3,12 @@
 :class:`CompiledActor` evaluates :class:`agents.export.policy_weights.PolicyWeights` (the
 observation normalisation, the MLP and the action clip) row by row in float32, each
 output summed in input order from its bias, exactly as the exported C
-(``diffdrive_ppo_act``) does. SB3's ``predict`` runs the same network through torch,
-whose matrix products sum in another order, so the two agree to float32 rounding (a few
-1e-7 on the actions, measured in ``tests/test_ppo_batch.py``), and the compiled actor
-costs microseconds per call where ``predict`` costs hundreds. A row's action does not
-depend on the batch it is in (no BLAS, whose summation order changes with the batch
-size).
+(``diffdrive_ppo_act``) does: the same actions bit for bit (``tests/test_export.py``). A
+row's action does not depend on the batch it is in (no BLAS, whose summation order
+changes with the batch size). SB3's ``predict`` runs the same network through torch,
+whose matrix products sum in another order, so the two agree to float32 rounding (at most
+2.1e-7 on the shipped line policy's inputs, ``tests/test_agents_batch.py``), and the
+compiled actor costs microseconds per call where ``predict`` costs hundreds.
 """
 
 from __future__ import annotations

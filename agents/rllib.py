@@ -1,4 +1,5 @@
-"""An RLlib-trained policy (``scripts/train_rllib.py``) as an agent: ``reset()``, ``act(obs)``.
+"""An RLlib-trained policy (``scripts/train_rllib.py``) as an agent: ``reset()``, ``act(obs)``
+(one observation or a batch).
 
 Needs Ray (``pip install -e ".[rllib]"``, its own venv: ``nox -s rllib``); importing
 ``agents`` does not import this module, and this module imports ray only when an agent
@@ -15,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, check_observation
+from agents.base import Agent
 
 
 class RLlibAgent(Agent):
@@ -46,16 +47,13 @@ class RLlibAgent(Agent):
         self._dist_cls = self.module.get_inference_action_dist_cls()
         self._torch = torch
 
-    def reset(self) -> None:
-        """The policy is memoryless: nothing to reset."""
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The deterministic action for one observation (12,): float32 (2,) in [-1, 1]."""
+    def act_rows(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic actions for a batch (n, 12): float32 (n, 2) in [-1, 1]. The
+        policy is memoryless: nothing to reset."""
         torch = self._torch
-        batch = torch.as_tensor(check_observation(obs, self.n_observations)[None],
-                                dtype=torch.float32)
+        batch = torch.as_tensor(obs, dtype=torch.float32)
         with torch.no_grad():
             out = self.module.forward_inference({"obs": batch})
             dist = self._dist_cls.from_logits(out["action_dist_inputs"]).to_deterministic()
-            action = dist.sample().numpy()[0]
+            action = dist.sample().numpy()
         return np.clip(action, -1.0, 1.0).astype(np.float32)

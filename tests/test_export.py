@@ -236,15 +236,14 @@ def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0
     weights = load_policy_weights(*shipped_policy_files(SHIPPED_ENV_ID))
     venv = DiffDriveLineVectorEnv(n_envs)
     obs, _ = venv.reset(seed=seed)
-    bases = ([make_agent("lqr", env=venv) for _ in range(n_envs)]
-             if weights.residual_scale else [])
+    lqr = make_agent("lqr", env=venv) if weights.residual_scale else None
     buffer = CommandBuffer(n_envs, weights.command_history or 1)
     rng = np.random.default_rng(seed)
     rows, base_rows = [], []
     for _ in range(n_steps):
         inputs = obs.copy()
-        if bases:
-            base = np.array([lqr.act(o) for lqr, o in zip(bases, obs, strict=True)])
+        if lqr is not None:
+            base = lqr.act(obs)
             base_rows.append(base)
             inputs = np.concatenate([inputs, base], axis=1)
         inputs = buffer.extend(inputs) if weights.command_history else inputs
@@ -252,11 +251,11 @@ def real_inputs(n_envs: int = 25, n_steps: int = 400, seed: int = 0
         outputs = weights.act(inputs) + rng.normal(0.0, 0.15, (n_envs, 2)).astype(np.float32)
         outputs = np.clip(outputs, -1, 1).astype(np.float32)
         buffer.push(outputs)
-        actions = compose(base, outputs, weights.residual_scale) if bases else outputs
+        actions = compose(base, outputs, weights.residual_scale) if lqr is not None else outputs
         obs, *_ = venv.step(actions)  # n_steps = the time limit: one episode per env
     venv.close()
     return (np.ascontiguousarray(np.concatenate(rows), dtype=np.float32),
-            np.concatenate(base_rows) if bases else None)
+            np.concatenate(base_rows) if lqr is not None else None)
 
 
 def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
@@ -285,8 +284,9 @@ def test_c_observation_encoder_is_the_envs_bit_for_bit(lib):
 
 def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported):
     """The shipped policy's network (its inputs: observation [, LQR command] [, command
-    history]) in C and ONNX against PPOAgent's own normalisation and SB3 policy call;
-    for a residual policy ONNX also adds the scaled output to the LQR's command."""
+    history]) in C and ONNX against PPOAgent's own normalisation and SB3 policy call, and
+    the C against the agent's compiled network exactly; for a residual policy ONNX also
+    adds the scaled output to the LQR's command."""
     import onnxruntime as ort
     import torch
 
@@ -307,6 +307,9 @@ def test_c_ppo_and_onnx_equal_the_agent_on_10000_real_observations(lib, exported
     (onnx_actions,) = session.run(["action"], input_feed(weights, inputs))
     assert onnx_actions.dtype == np.float32 and onnx_actions.shape == (10_000, 2)
     assert np.abs(c_actions - expected).max() <= 1e-5
+    # The agent's compiled network (agents.network) sums each output in input order from
+    # its bias, in float32, as the C does: the same actions bit for bit.
+    np.testing.assert_array_equal(agent.network(inputs), c_actions)
     if n_base:
         expected = compose(base, expected, agent.residual["scale"])
     assert np.abs(onnx_actions - expected).max() <= 1e-5
