@@ -51,6 +51,7 @@ from diffdrive_gym.cache import save_figure, write_atomically
 from diffdrive_zoo.robustness import AGENTS as ROBUSTNESS_AGENTS
 from diffdrive_zoo.robustness import EPISODES as ROBUSTNESS_EPISODES
 from diffdrive_zoo.robustness import main as robustness_main
+from diffdrive_zoo.rollout import rollouts
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -106,6 +107,20 @@ def evaluation_set(n_random: int = 24, seed: int = EVALUATION_SEED) -> list[tupl
     return episodes
 
 
+def run_episodes(env_id: str, agent: Any, episodes: list[tuple[str, dict | None, int]],
+                 **env_kwargs: Any) -> list[Episode]:
+    """Every (name, reset options, reset seed) episode of ``agent`` on ``env_id``, all at
+    once (:func:`diffdrive_zoo.rollout.rollouts`: the same episodes as
+    :func:`run_episode` one by one)."""
+    runs = rollouts(env_id, agent, [(options, seed) for _, options, seed in episodes],
+                    **env_kwargs)
+    dt = agent.settings.control_dt
+    return [Episode(name, dt * np.arange(len(run.pose)), run.pose, run.cross_track_error,
+                    run.speed, np.clip(run.actions, -1, 1), run.rewards, run.terminated,
+                    run.progress, run.reference)
+            for (name, _, _), run in zip(episodes, runs, strict=True)]
+
+
 def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 0) -> Episode:
     """One episode of ``agent`` from ``env.reset(seed=seed, options=options)``."""
     obs, info = env.reset(seed=seed, options=options)
@@ -146,8 +161,8 @@ def evaluate(agent_names: list[str], agent_kwargs: dict[str, dict], n_random: in
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options)
-                for label, options in evaluation_set(n_random)]
+        runs = run_episodes(diffdrive_gym.ENV_ID, agent, [
+            (label, options, 0) for label, options in evaluation_set(n_random)])
         elapsed = time.perf_counter() - start
         per_episode = [run.metrics(v_ref) for run in runs]
         table = {key: float(np.mean([m[key] for m in per_episode])) for key in per_episode[0]}
@@ -329,8 +344,7 @@ def evaluate_path(agent_names: list[str], agent_kwargs: dict[str, dict], n_rando
     for name in agent_names:
         agent = make_agent(name, env=env, **agent_kwargs.get(name, {}))
         start = time.perf_counter()
-        runs = [run_episode(env, agent, label, options, seed)
-                for label, options, seed in path_evaluation_set(n_random)]
+        runs = run_episodes(PATH_ENV_ID, agent, path_evaluation_set(n_random))
         table = summarise_path(runs, task.v_ref, duration)
         table["eval_wall_s"] = time.perf_counter() - start
         episodes[name], summary[name] = runs, table

@@ -32,6 +32,7 @@ import diffdrive_gym  # noqa: F401
 from agents import make_agent
 from diffdrive_gym.cache import save_atomically, save_figure, write_atomically
 from diffdrive_gym.tasks.tracking.task import LOW_COST_ROBOT
+from diffdrive_zoo.rollout import rollouts
 
 ENV_ID = "DiffDriveLine-v1"
 AGENTS = ("open_loop", "pid", "lqr", "pure_pursuit", "ppo")
@@ -49,6 +50,15 @@ CONDITIONS: dict[str, dict[str, Any]] = {
     "K in (0.8, 1.2)": {"motor_constant_range": (0.8, 1.2)},
     "60 s episodes": {"max_episode_steps": 1200},
 }
+
+
+def run_all(agent: Any, starts: list[tuple[dict | None, int]], **settings: Any
+            ) -> list[dict[str, np.ndarray]]:
+    """The episodes of ``starts`` ((options, seed) each) on DiffDriveLine-v1 with
+    ``settings``, all at once (:func:`diffdrive_zoo.rollout.rollouts`), as :func:`run`
+    records them one by one."""
+    return [{"e": r.cross_track_error[1:], "progress": r.progress[1:], "a": r.actions,
+             "terminated": r.terminated} for r in rollouts(ENV_ID, agent, starts, **settings)]
 
 
 def run(env: gym.Env, agent: Any, seed: int, options: dict | None) -> dict[str, np.ndarray]:
@@ -87,12 +97,12 @@ def evaluate(agent_names: tuple[str, ...], n_episodes: int, ppo_model: str | Non
         for name in agent_names}
     summary: dict[str, dict[str, dict[str, float]]] = {}
     runs: dict[str, dict[str, list[dict]]] = {}
+    starts = [(POST_CASE, SEED), *((None, SEED + k) for k in range(1, n_episodes + 1))]
     for condition, settings in CONDITIONS.items():
         env = gym.make(ENV_ID, **{**EVALUATION_RANGE, **settings})
         summary[condition], runs[condition] = {}, {}
         for name, agent in agents.items():
-            episodes = [run(env, agent, SEED, POST_CASE)]
-            episodes += [run(env, agent, SEED + k, None) for k in range(1, n_episodes + 1)]
+            episodes = run_all(agent, starts, **{**EVALUATION_RANGE, **settings})
             per = [episode_metrics(ep) for ep in episodes]
             row = {key: float(np.mean([m[key] for m in per])) for key in per[0]}
             row["max_ss_rms_cte_m"] = max(m["ss_rms_cte_m"] for m in per)

@@ -160,3 +160,38 @@ def test_compiled_network_equals_sb3_predict_to_float32() -> None:
         difference = np.abs(compiled - np.clip(predicted, -1, 1)).max()
         assert difference <= 1e-6, (env_id, difference)
         assert np.abs(compiled).max() > 0.1  # not a trivial policy
+
+
+@pytest.mark.parametrize("name", ["lqr", "pure_pursuit", "ppo"])
+def test_batched_evaluation_is_the_episodes_run_one_by_one(name: str) -> None:
+    """evaluate.run_episodes (one vector env, one batched agent) gives each episode of
+    the path set exactly as run_episode does alone on the single env."""
+    from diffdrive_zoo import evaluate
+
+    episodes = evaluate.path_evaluation_set(2)[::2]  # circle, figure-eight, sine, random
+    env = gym.make("DiffDrivePath-v0")
+    together = evaluate.run_episodes("DiffDrivePath-v0", make_agent(name, env=env), episodes)
+    alone = [evaluate.run_episode(env, make_agent(name, env=env), *episode)
+             for episode in episodes]
+    for a, b in zip(together, alone, strict=True):
+        for field in ("t", "pose", "cross_track_error", "speed", "actions", "rewards",
+                      "progress", "reference"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field), field)
+        assert (a.name, a.terminated) == (b.name, b.terminated)
+
+
+def test_batched_episodes_of_different_lengths() -> None:
+    """Open loop leaves the line at different times: each batched episode ends where its
+    single run ends (terminated), the others run on to the time limit."""
+    from diffdrive_zoo import evaluate
+
+    episodes = [(label, options, 0) for label, options in evaluate.evaluation_set(5)]
+    env = gym.make("DiffDriveLine-v0")
+    together = evaluate.run_episodes("DiffDriveLine-v0", make_agent("open_loop", env=env),
+                                     episodes)
+    alone = [evaluate.run_episode(env, make_agent("open_loop", env=env), *e) for e in episodes]
+    lengths = {len(run.t) for run in alone}
+    assert len(lengths) > 1  # the set really has episodes of different lengths
+    for a, b in zip(together, alone, strict=True):
+        np.testing.assert_array_equal(a.pose, b.pose)
+        assert a.terminated == b.terminated
