@@ -2,8 +2,9 @@
 
 Every check runs ``simulate()`` in a fresh ``python -c`` process whose cache directory
 (``DIFFDRIVE_GYM_CACHE_DIR``) is a temporary one, so the user's cache is never touched.
-A cold build (sympy derivation + numba compilation) takes ~8-10 s here, so one
-directory is shared by the whole module, in order: two processes race to build it, a
+A cold build (numba compilation; the model's source is shipped, so no sympy) takes
+several seconds here, so one directory is shared by the whole module, in order: two
+processes race to build it, a
 warm process reuses it, then a truncated generated file and a corrupted numba cache
 are each repaired by the next process (three cold phases in all).
 """
@@ -28,9 +29,12 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 300  # s per process; a cold build takes ~10 s
 RUN = """
 import json, sys
-from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym import RobotParams, simulate, cache
+from diffdrive_gym.simulation import core, codegen
+built = cache.read_checksummed(codegen.module_path("wheel", core.CORE_KERNELS)) is None
 trajectory = simulate((24.0, 20.0), 1.0, params=RobotParams(K2=0.99, d=0.1))
-print(json.dumps({"end": trajectory.states[-1].tolist(), "sympy": "sympy" in sys.modules}))
+print(json.dumps({"end": trajectory.states[-1].tolist(), "sympy": "sympy" in sys.modules,
+                  "built": built}))
 """
 
 
@@ -47,7 +51,8 @@ class CacheDir:
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def run(self) -> dict:
-        """Run ``RUN`` to completion; its JSON report (end state, sympy imported?)."""
+        """Run ``RUN`` to completion; its JSON report (end state, sympy imported?, whether
+        the kernel module was missing or damaged and built)."""
         return finish(self.start())
 
     def kernel_files(self) -> list[Path]:
@@ -100,7 +105,8 @@ def first_build(cache: CacheDir) -> list[dict]:
 
 def test_two_processes_building_at_once_both_succeed(first_build, cache, expected_end) -> None:
     first, second = first_build
-    assert first["sympy"] and second["sympy"], "an empty cache must be built"
+    assert first["built"] and second["built"], "an empty cache must be built"
+    assert not first["sympy"] and not second["sympy"], "from the shipped model source"
     assert first["end"] == second["end"], "both builds give bit-identical results"
     np.testing.assert_allclose(first["end"], expected_end, rtol=1e-13, atol=1e-13)
     files = cache.kernel_files()
@@ -111,7 +117,7 @@ def test_two_processes_building_at_once_both_succeed(first_build, cache, expecte
 
 def test_warm_process_does_not_import_sympy(first_build, cache, expected_end) -> None:
     report = cache.run()
-    assert report["sympy"] is False
+    assert report["sympy"] is False and report["built"] is False
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
 
 
@@ -121,10 +127,10 @@ def test_truncated_generated_file_is_rebuilt(first_build, cache, expected_end) -
     text = path.read_bytes()
     path.write_bytes(text[: len(text) // 2])
     report = cache.run()
-    assert report["sympy"] is True, "the damaged file was detected and regenerated"
+    assert report["built"] is True, "the damaged file was detected and regenerated"
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
     assert is_intact(path)
-    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+    assert cache.run()["built"] is False, "and the repaired cache is warm again"
 
 
 def test_tampered_generated_file_fails_the_checksum(first_build, cache, tmp_path) -> None:
@@ -154,7 +160,7 @@ def test_corrupted_numba_cache_is_rebuilt(first_build, cache, expected_end) -> N
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
     repaired = cache.numba_files()
     assert repaired and all(f.read_bytes()[:17] != b"not a numba index" for f in repaired)
-    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+    assert cache.run()["built"] is False, "and the repaired cache is warm again"
 
 
 # ------------------------------------------------- every input of the module is in the key

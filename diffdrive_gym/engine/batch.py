@@ -9,12 +9,24 @@ The RK4 substep count is fixed when the batch is made, from the worst case of ev
 parameter the task may draw or be given (``motor_constant_bounds``); it never changes
 afterwards, so the same seed and options give the same episode bit for bit whatever
 happened before.
+
+Threads: with ``threads`` > 1 (:attr:`RobotBatch.threads`; default from the environment
+variable ``DIFFDRIVE_GYM_THREADS``, else 1) a step is split into that many contiguous
+blocks of robots, each stepped by the same compiled kernel (which releases the GIL) in
+its own thread with its own scratch; robots do not interact, so the result is the
+serial step's bit for bit. It pays for large batches on a machine with a core to spare
+(N = 1024 on 2 cores: about 1.9x, ``scripts/benchmark.py --only threads``); blocks are
+never smaller than ``MIN_THREAD_ROWS`` robots. Leave it at 1 where another process or
+library already uses the cores (``scripts/train_ppo.py`` trains on 32 robots with one
+torch thread and keeps the step serial).
 """
 
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -44,6 +56,15 @@ from diffdrive_gym.simulation.layout import (
 )
 from diffdrive_gym.simulation.params import RobotParams
 from diffdrive_gym.tasks.tracking.task import TrackingTask
+from diffdrive_gym.validation import positive_integer
+
+THREADS_ENV_VAR = "DIFFDRIVE_GYM_THREADS"
+"""Environment variable with the default number of threads a batch steps with (1)."""
+MIN_THREAD_ROWS = 128
+"""The fewest robots a thread steps: below it a thread's hand-off (tens of us) costs
+more than it saves."""
+_pool: ThreadPoolExecutor | None = None  # shared by every batch; grown on demand
+_pool_size = 0
 
 _POSE = slice(S_X, S_THETA + 1)
 _K_SLICE = slice(P_K1, P_K2 + 1)  # the motor constants' columns
@@ -85,6 +106,7 @@ class RobotBatch:
         self._all_active = np.ones(n, dtype=np.bool_)
         self.work = np.empty(WORK_LENGTH + self.kernels.module.N_CONSTANTS)
         self._reward_keys = tuple(f"reward_{name}" for name in self.kernels.reward_names)
+        self.threads = default_threads()
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -105,6 +127,20 @@ class RobotBatch:
         rows = np.tile(self.params_nominal.to_array(), (len(corners), 1))
         rows[:, columns] = corners
         return core.stable_substeps(rows, task.control_dt, task.v_max, self.hub_force)
+
+    @property
+    def threads(self) -> int:
+        """Threads a step runs in (1: serial); the rows are split into contiguous blocks
+        of at least ``MIN_THREAD_ROWS``, so small batches step serially."""
+        return self._threads
+
+    @threads.setter
+    def threads(self, value: int) -> None:
+        self._threads = positive_integer("threads", value)
+        blocks = max(1, min(self._threads, self.n // MIN_THREAD_ROWS))
+        edges = np.linspace(0, self.n, blocks + 1).round().astype(int)
+        self._blocks = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        self._block_work = [np.empty_like(self.work) for _ in self._blocks[1:]]
 
     @property
     def task(self) -> TrackingTask:
@@ -184,15 +220,43 @@ class RobotBatch:
         are not read."""
         if actions.shape != (self.n, 2):
             raise ValueError(f"actions must have shape {(self.n, 2)}, got {actions.shape}")
-        code = self.kernels.module.step_batch(
-            self.states, actions, self.params, self.settings, self.q, self.geometry,
-            self.n_substeps, self.memory, self.noise, self.obs, self.reward, self.reward_terms,
-            self.status, self.errors, self.elapsed,
-            self._all_active if active is None else active, self.work,
-        )
+        active = self._all_active if active is None else active
+        if len(self._blocks) == 1:
+            code = self._step_rows(0, self.n, actions, active, self.work)
+        else:
+            code = self._step_threaded(actions, active)
         if code != 0:
             raise ValueError(f"action must be finite (values in [-1, 1]), got "
                              f"{actions[code - 1].tolist()} for env {code - 1}")
+
+    def _step_rows(self, a: int, b: int, actions: np.ndarray, active: np.ndarray,
+                   work: np.ndarray) -> int:
+        """The compiled step of robots a..b-1 (views of every array): 0, or 1 + the first
+        of them (numbered in the whole batch) whose action is not finite."""
+        code = self.kernels.module.step_batch(
+            self.states[a:b], actions[a:b], self.params[a:b], self.settings[a:b],
+            self.q[a:b], self.geometry[a:b], self.n_substeps, self.memory[a:b],
+            self.noise[a:b], self.obs[a:b], self.reward[a:b], self.reward_terms[a:b],
+            self.status[a:b], self.errors[a:b], self.elapsed[a:b], active[a:b], work)
+        return code + a if code else 0
+
+    def _step_threaded(self, actions: np.ndarray, active: np.ndarray) -> int:
+        """Every block in its own thread (the first in this one), after the check the
+        serial step makes first: a non-finite action of an active robot moves nothing."""
+        bad = np.flatnonzero(active & ~np.isfinite(actions).all(axis=1))
+        if bad.size:
+            return 1 + int(bad[0])
+        global _pool, _pool_size
+        if _pool_size < len(self._blocks) - 1:
+            _pool_size = len(self._blocks) - 1
+            _pool = ThreadPoolExecutor(_pool_size, thread_name_prefix="diffdrive_gym_step")
+        others = [_pool.submit(self._step_rows, a, b, actions, active, work)
+                  for (a, b), work in zip(self._blocks[1:], self._block_work, strict=True)]
+        a, b = self._blocks[0]
+        self._step_rows(a, b, actions, active, self.work)
+        for future in others:
+            future.result()
+        return 0
 
     def infos(self, rows: slice | int) -> dict[str, Any]:
         """The info values of ``rows``: numpy arrays with a leading robot axis for a slice,
@@ -229,3 +293,15 @@ class RobotBatch:
         for k, key in enumerate(self._reward_keys):
             info[key] = terms[k]  # a numpy scalar (iterating the row would be 8x slower)
         return info
+
+
+def default_threads() -> int:
+    """The threads a new batch steps with: ``$DIFFDRIVE_GYM_THREADS`` (an integer >= 1),
+    else 1."""
+    value = os.environ.get(THREADS_ENV_VAR)
+    if value is None or value == "":
+        return 1
+    try:
+        return positive_integer(THREADS_ENV_VAR, int(value))
+    except ValueError:
+        raise ValueError(f"{THREADS_ENV_VAR} must be an integer >= 1, got {value!r}") from None

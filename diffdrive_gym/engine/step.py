@@ -219,7 +219,8 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
         delayed(m_j, action, applied)
         volts[V_1] = applied[ACT_1] * v_max
         volts[V_2] = applied[ACT_2] * v_max
-        scratch[5] = s
+        for m in range(N_STATES):  # element by element: numba compiles an array copy slowly
+            scratch[5, m] = s[m]
         constants(params[j], c)
         for _ in range(n_sub):
             rk4_step(s, volts, c, h, scratch[0], scratch[1], scratch[2], scratch[3],
@@ -228,7 +229,8 @@ def step_batch(states, actions, params, settings, q, geometry, n_sub, memory, no
         for m in range(N_STATES):
             finite = finite and math.isfinite(s[m])
         if not finite:
-            s[:] = scratch[5]  # keep the last finite state
+            for m in range(N_STATES):  # keep the last finite state
+                s[m] = scratch[5, m]
         measure(s, params[j], geometry[j], m_j, errors[j])
         if finite:
             reward[j] = reward_robot(s, params[j], settings_j, errors[j], m_j, action, q_j,

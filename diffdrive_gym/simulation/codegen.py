@@ -39,15 +39,18 @@ import numpy as np
 
 from diffdrive_gym import cache
 from diffdrive_gym.simulation.layout import (
-    INPUT_NAMES,
     KERNEL_CONSTANTS,
     N_INPUTS,
     N_PARAMETERS,
     N_STATES,
-    PARAMETER_NAMES,
-    STATE_NAMES,
     check_hub_force,
 )
+from diffdrive_gym.simulation.model_source import (  # noqa: F401 - _hoist_constants: export
+    _hoist_constants,
+    kernel_source,
+    model_key,
+)
+from diffdrive_gym.simulation.model_source import model_source as derived_source
 
 _HERE = Path(__file__).resolve().parent
 _GENERATOR_SOURCES = (_HERE / "codegen.py", _HERE / "model.py", _HERE / "layout.py")
@@ -67,7 +70,32 @@ def kernel(signature=None):
         return lambda function: function
     if signature is None:
         return njit(cache=True, error_model="numpy", inline="always")
-    return njit(signature, cache=True, error_model="numpy")
+    return lambda function: Entry(function, signature)
+
+
+class Entry:
+    """An entry point, compiled for its signature (or loaded from numba's cache) on its
+    first call rather than on import: a process compiles only the entry points it calls."""
+
+    def __init__(self, function, signature):
+        self.signature = signature
+        self.dispatcher = njit(cache=True, error_model="numpy", nogil=True)(function)
+        self.__name__, self.__doc__ = function.__name__, function.__doc__
+
+    def __call__(self, *args):
+        return self.compiled()(*args)
+
+    def compiled(self):
+        """The numba dispatcher, compiled; later look-ups of the name get it directly."""
+        if not self.dispatcher.signatures:
+            try:
+                self.dispatcher.compile(self.signature)
+            except Exception:  # a damaged numba cache: forget it (codegen's) and compile
+                ON_DAMAGED_CACHE()
+                self.dispatcher.compile(self.signature)
+            self.dispatcher.disable_compile()
+            globals()[self.__name__] = self.dispatcher
+        return self.dispatcher
 
 '''
 _loaded: dict[tuple, ModuleType] = {}
@@ -77,10 +105,13 @@ _lock = threading.Lock()
 def kernel(signature: str | None = None) -> Callable[[Callable], Callable]:
     """Mark a plain-Python function for compilation by :func:`load_kernels`.
 
-    With a numba ``signature`` the function is an entry point, compiled (or loaded from
-    the cache) eagerly when the kernel module is imported; without one it is a helper,
-    inlined into its callers at numba-IR level (twice the speed of a call for ``rhs``
-    and ``rk4_step``). Outside the generated module the function stays plain Python.
+    With a numba ``signature`` the function is an entry point, compiled for exactly that
+    signature (or loaded from numba's cache) on its first call, so a process compiles
+    only the entry points it calls (``gym.make`` never compiles ``simulate``'s); it
+    releases the GIL while it runs (``nogil``: a batch may step blocks of robots in
+    threads). Without one it is a helper, inlined into its callers at numba-IR level
+    (twice the speed of a call for ``rhs`` and ``rk4_step``). Outside the generated
+    module the function stays plain Python.
     """
 
     def mark(function: Callable) -> Callable:
@@ -122,87 +153,13 @@ def constants_block(constants: Mapping[str, int | float]) -> str:
 
 
 def _cache_key(hub_force: str, parts: Sequence[str]) -> str:
-    return cache.content_key([hub_force, *cache.source_of(*_GENERATOR_SOURCES), *parts],
+    return cache.content_key([hub_force, model_key(hub_force),
+                              *cache.source_of(*_GENERATOR_SOURCES), *parts],
                              toolchain=("sympy", "numba"))
 
 
-def _index_name(prefix: str, index: int) -> str:
-    """The layout's named constant for slot ``index`` of the vector with ``prefix``."""
-    return next(name for name, value in KERNEL_CONSTANTS.items()
-                if name.startswith(prefix) and value == index)
-
-
-def _hoist_constants(expr, parameters: frozenset, table: dict):
-    """Replace every parameter-only subexpression of ``expr`` with a symbol from ``table``.
-
-    Sums and products are split into their parameter-only and state-dependent factors,
-    so that e.g. K1*4*w**2*i1 becomes k3*i1 with k3 = 4*K1*w**2 computed once per robot.
-    """
-    import sympy as sp
-
-    def constant(part):
-        if part.is_Number or part in parameters:
-            return part
-        if part not in table:
-            table[part] = sp.Symbol(f"k{len(table)}")
-        return table[part]
-
-    if expr.is_Atom:
-        return expr
-    if expr.free_symbols <= parameters:
-        return constant(expr)
-    if isinstance(expr, (sp.Add, sp.Mul)):
-        fixed = [a for a in expr.args if a.free_symbols <= parameters]
-        varying = [_hoist_constants(a, parameters, table) for a in expr.args
-                   if not a.free_symbols <= parameters]
-        if fixed:
-            varying.insert(0, constant(expr.func(*fixed)))
-        return expr.func(*varying, evaluate=False)
-    return expr.func(*[_hoist_constants(a, parameters, table) for a in expr.args])
-
-
-def kernel_source(hub_force: str) -> tuple[str, int]:
-    """Python source of ``constants(p, c)`` and ``rhs(s, v, c, out)``, and len(c).
-
-    ``constants`` evaluates every parameter-only subexpression of the model once per
-    robot; ``rhs`` evaluates the rest (common-subexpression eliminated) at each call.
-    Shapes: p (11,) parameters, c (n_constants,), s (9,) state, v (2,) volts,
-    out (9,) written with the state derivative.
-    """
-    import sympy as sp
-    from sympy.printing.pycode import PythonCodePrinter
-
-    from diffdrive_gym.simulation.model import derive
-
-    model = derive(hub_force)
-    parameters = frozenset(model.parameters)
-    table: dict = {}
-    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
-    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
-    # Parameters that the state-dependent part uses as they are ride along in c.
-    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
-    passed = sorted(used & parameters, key=model.parameters.index)
-    constant_symbols = [*table.values(), *passed]
-
-    lines = ["@kernel()", "def constants(p, c):"]
-    lines += [f"    {name} = p[{_index_name('P_', k)}]" for k, name in enumerate(PARAMETER_NAMES)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in const_subs]
-    lines += [f"    c[{k}] = {printer.doprint(e)}" for k, e in enumerate(const_exprs)]
-    lines += [f"    c[{len(table) + k}] = {symbol}" for k, symbol in enumerate(passed)]
-    lines += ["", "", "@kernel()", "def rhs(s, v, c, out):"]
-    lines += [f"    {name} = s[{_index_name('S_', k)}]" for k, name in enumerate(STATE_NAMES)]
-    lines += [f"    {name} = v[{_index_name('V_', k)}]" for k, name in enumerate(INPUT_NAMES)]
-    lines += [f"    {symbol} = c[{k}]" for k, symbol in enumerate(constant_symbols)]
-    lines += [f"    {symbol} = {printer.doprint(e)}" for symbol, e in subs]
-    lines += [f"    out[{_index_name('S_', k)}] = {printer.doprint(e)}"
-              for k, e in enumerate(reduced)]
-    return "\n".join(lines) + "\n", len(constant_symbols)
-
-
 def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
-    model_source, n_constants = kernel_source(hub_force)
+    model_source, n_constants = derived_source(hub_force)
     header = _HEADER.format(hub_force=hub_force) + constants + (
         f"N_CONSTANTS = {n_constants}  # length of the constants(p, c) vector\n"
     )
@@ -217,6 +174,7 @@ def _purge_numba_cache(path: Path) -> None:
 def _import(path: Path, module_name: str) -> ModuleType:
     spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)
+    module.ON_DAMAGED_CACHE = lambda: _purge_numba_cache(path)  # for the entry points
     sys.modules[module_name] = module  # numba's cache re-imports by name
     try:
         spec.loader.exec_module(module)

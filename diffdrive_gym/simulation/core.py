@@ -75,7 +75,8 @@ def rk4_trajectory(states, volts, params, h, n_sub):
     c = np.empty(N_CONSTANTS)
     constants(params, c)
     for k in range(volts.shape[0]):
-        states[k + 1] = states[k]
+        for m in range(N_STATES):  # element by element: numba compiles an array copy slowly
+            states[k + 1, m] = states[k, m]
         for _ in range(n_sub):
             rk4_step(states[k + 1], volts[k], c, h, scratch[0], scratch[1],
                      scratch[2], scratch[3], scratch[4])
