@@ -12,7 +12,19 @@ Every agent is built from the env it runs in (``env=``: single env, vector env, 
 adapter or any wrapper), reading the task, the nominal robot and the hub-force law from
 it; without an env it assumes the default ``DiffDriveLine-v0`` (whose ``v_ref``,
 ``v_max``, ``control_dt``, ``params`` and ``hub_force`` may then be given). Each takes
-the single env's observation and returns float32 (2,) in [-1, 1]. "pid" also takes
+one observation and returns float32 (2,) in [-1, 1], or a vector env's batch (n, n_obs)
+and returns (n, 2), keeping its memory (integrators, command history) per row, exactly
+as n agents would; ``reset()`` forgets every row, ``reset(rows)`` the given ones (indices
+or a mask: the envs a vector env restarted), and ``act(obs, rows=...)`` acts on some rows
+of the batch only::
+
+    venv = gym.make_vec("DiffDriveLine-v1", num_envs=64, vectorization_mode="vector_entry_point")
+    agent = make_agent("lqr", env=venv)
+    obs, _ = venv.reset(seed=0)
+    agent.reset()
+    actions = agent.act(obs)                 # (64, 2)
+
+"pid" also takes
 ``gains``, "lqr" ``weights``, ``integral_band`` and ``curvature_lead``, "pure_pursuit"
 ``gains``, "ppo" ``model_path`` and ``stats_path``. Every agent works on the line task
 (``DiffDriveLine-v0``) and the path task (``DiffDrivePath-v0``); "ppo" picks the shipped

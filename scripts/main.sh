@@ -5,13 +5,25 @@
 # latency, heavier robot, wider motor mismatch, 60 s) and the path task, with plots.
 # Outputs: runs/ppo (model, VecNormalize stats, TensorBoard logs), outputs/eval (line),
 # outputs/robustness (table, plots, GIF), outputs/eval_path (path task), outputs/post.
+# The path task (the shipped path policy) and the post's figures do not need the new
+# policy: they run beside the training, on the core it leaves free (torch has one thread
+# and the env steps between its updates), and their output is printed when they are done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 . .venv/bin/activate
 export OMP_NUM_THREADS=1 MPLBACKEND=Agg SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy
+mkdir -p outputs
+trap 'kill $(jobs -p) 2> /dev/null || true' EXIT  # a failed step stops the jobs beside it
+python scripts/evaluate.py --task path --out outputs/eval_path > outputs/eval_path.log 2>&1 &
+path_job=$!
+python scripts/reproduce_post.py --out outputs/post > outputs/post.log 2>&1 &
+post_job=$!
 python scripts/train_ppo.py --env-id DiffDriveLineRandomized-v1 --out runs/ppo "$@"
 python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
 python scripts/evaluate.py --task robustness --ppo-model runs/ppo/model.zip --video --out outputs/robustness
-python scripts/evaluate.py --task path --out outputs/eval_path
-python scripts/reproduce_post.py --out outputs/post
+status=0
+wait "$path_job" || status=$?
+wait "$post_job" || status=$?
+cat outputs/eval_path.log outputs/post.log
+exit "$status"

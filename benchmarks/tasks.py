@@ -1,0 +1,57 @@
+"""``tasks``: the step cost at N = 1024 of the path task and of the realism options
+(``DiffDriveLineRandomized-v1``) against the plain line task, whole episodes."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from benchmarks.harness import Context, median_seconds, section
+
+
+@section("tasks", "step cost at N = 1024: path task and realism options vs the plain line task")
+def bench_tasks(ctx: Context) -> None:
+    import gymnasium as gym
+
+    report = ctx.report
+    n = 1024
+    actions = np.full((n, 2), 0.5, dtype=np.float32)
+    ids = ("DiffDriveLine-v1", "DiffDrivePath-v1", "DiffDriveLineRandomized-v1")
+    # A fixed action drives off a curved path within seconds; wide limits keep every task's
+    # episodes running to the 400-step time limit, so all pay the same share of resets.
+    running = {"max_cross_track": 100.0, "max_heading_error": 3.2}
+    envs = {}
+    for env_id in ids:
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                            **running)
+        venv.reset(seed=0)
+        envs[env_id] = venv
+    # Each measurement is one whole episode (400 steps, then every env restarts at once),
+    # so every task pays its share of resets: a path is drawn and packed per episode.
+    episode = 400
+    rates: dict[str, list[float]] = {env_id: [] for env_id in ids}
+    for _ in range(ctx.repeats(3, 2)):  # interleaved, so load changes hit all alike
+        for env_id, venv in envs.items():
+            start = time.perf_counter()
+            for _ in range(episode):
+                venv.step(actions)
+            rates[env_id].append(n * episode / (time.perf_counter() - start))
+    medians = {env_id: statistics.median(values) for env_id, values in rates.items()}
+    for env_id, venv in envs.items():
+        report.value(f"{env_id}, N = 1024", medians[env_id], "env-steps/s",
+                     f"{venv.unwrapped.batch.n_substeps} RK4 substeps")
+    line, path, realism = (medians[env_id] for env_id in ids)
+    report.ratio("1.3 / (path cost / line cost)", 1.3 * path, line,
+                 baseline="target: the path task within 1.3x of the line task", target=1.0)
+    rng = np.random.default_rng(0)
+    for env_id in ids[:2]:
+        batch = envs[env_id].unwrapped.batch
+        reset = median_seconds(lambda b=batch: b.reset_row(0, rng, {}), ctx.repeats(50, 20))
+        report.value(f"{env_id}: one episode reset", reset * 1e6, "us",
+                     "the path task draws and packs a random path")
+    report.ratio("1.2 / (randomized cost / plain cost)", 1.2 * realism, line,
+                 baseline="target: noise, delay, parameter ranges within 1.2x", target=1.0)
+
+

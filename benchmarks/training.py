@@ -1,0 +1,107 @@
+"""``training``: PPO training throughput of the shipped recipe (``DiffDriveLineRandomized-v1``
+in ``diffdrive_zoo/hyperparams/ppo.yml``: the LQR residual, 32 envs), this tree against a
+named baseline revision, and the residual wrapper alone.
+
+- ``scripts/train_ppo.py --timesteps T`` of this tree and of ``BASELINE_REVISION`` (the
+  revision issue 22 measured, whose ``LQRResidual`` ran one Python ``LQRAgent.act`` per
+  env and step), each in a fresh process, interleaved; the figure is each run's
+  ``steps_per_s`` (``model.learn``'s wall time, without start-up). Target: >= 2x. The
+  baseline is extracted with ``git archive`` (a clone with its history is needed;
+  ``--baseline-rev`` names another).
+- The wrapper's cost per vector step: ``LQRResidual`` (one batched LQR) against one
+  single-observation LQR agent per env (the previous wrapper's structure, with this
+  tree's agents), on the same observations.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.harness import (
+    BASELINE_REVISION,
+    REPO,
+    Context,
+    baseline_tree,
+    median_seconds,
+    section,
+)
+
+ENV_ID = "DiffDriveLineRandomized-v1"
+TIMESTEPS = 65_536  # 8 rollouts of 32 envs x 256 steps, 40 gradient steps each
+QUICK_TIMESTEPS = 16_384
+
+
+def train_rate(tree: Path, out: Path, timesteps: int) -> float:
+    """steps/s of ``model.learn`` in ``tree``'s ``scripts/train_ppo.py`` (a fresh process
+    with ``tree`` first on the path, one torch thread)."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1"}
+    subprocess.run([sys.executable, str(tree / "scripts" / "train_ppo.py"), "--env-id", ENV_ID,
+                    "--timesteps", str(timesteps), "--out", str(out), "--no-progress-bar",
+                    "--eval-every", str(10 * timesteps), "--checkpoint-every",
+                    str(10 * timesteps)],
+                   env=env, cwd=tree, check=True, capture_output=True, timeout=1800)
+    return float(json.loads((out / "train_summary.json").read_text())["steps_per_s"])
+
+
+def wrapper_step_seconds(ctx: Context) -> tuple[float, float]:
+    """Seconds per vector step of the LQR part of the residual wrapper: the batched LQR,
+    and one LQR agent per env on the same observations (32 envs)."""
+    from agents import make_agent
+    from diffdrive_gym.integrations.sb3 import DiffDriveVecEnv
+
+    venv = DiffDriveVecEnv(32, env_id=ENV_ID)
+    venv.seed(0)
+    obs = venv.reset()
+    batched = make_agent("lqr", env=venv)
+    singles = [make_agent("lqr", env=venv) for _ in range(32)]
+    batched.act(obs)
+    for agent, row in zip(singles, obs, strict=True):
+        agent.act(row)
+    if not np.array_equal(batched.act(obs), [a.act(r) for a, r in zip(singles, obs, strict=True)]):
+        raise RuntimeError("the batched LQR differs from one LQR per env")
+    repeats = ctx.repeats(301, 51)
+    batch = median_seconds(lambda: batched.act(obs), repeats)
+    looped = median_seconds(lambda: [a.act(r) for a, r in zip(singles, obs, strict=True)],
+                            repeats)
+    return batch, looped
+
+
+@section("training", "PPO on the shipped recipe (LQR residual): this tree vs the baseline revision")
+def bench_training(ctx: Context) -> None:
+    report = ctx.report
+    batch, looped = wrapper_step_seconds(ctx)
+    report.value("LQR of the residual wrapper, batched (32 envs)", batch, "s", "per vector step")
+    report.value("one LQRAgent.act per env (32 calls)", looped, "s", "per vector step")
+    report.ratio("LQR per vector step: per-env loop / batched", looped, batch,
+                 baseline="one single-observation LQR per env, this tree's agents")
+    timesteps = QUICK_TIMESTEPS if ctx.quick else TIMESTEPS
+    revision = ctx.options.get("baseline_rev") or BASELINE_REVISION
+    with tempfile.TemporaryDirectory(prefix="diffdrive-train-bench-") as tmp:
+        try:
+            base = baseline_tree(revision, Path(tmp) / "baseline")
+        except (OSError, subprocess.CalledProcessError) as error:
+            report.note(f"no baseline revision {revision!r} here (git archive failed: "
+                        f"{error}); the training comparison needs a clone with its history")
+            return
+        rates: dict[str, list[float]] = {"baseline": [], "this tree": []}
+        start = time.perf_counter()
+        for k in range(ctx.repeats(2, 1)):  # interleaved, so load changes hit both alike
+            rates["baseline"].append(train_rate(base, Path(tmp) / f"base{k}", timesteps))
+            rates["this tree"].append(train_rate(REPO, Path(tmp) / f"new{k}", timesteps))
+        elapsed = time.perf_counter() - start
+    old, new = statistics.median(rates["baseline"]), statistics.median(rates["this tree"])
+    report.value(f"train_ppo.py {ENV_ID}, revision {revision}", old, "steps/s",
+                 f"{timesteps} steps, runs {[round(r) for r in rates['baseline']]}")
+    report.value(f"train_ppo.py {ENV_ID}, this tree", new, "steps/s",
+                 f"runs {[round(r) for r in rates['this tree']]}; {elapsed:.0f} s in all")
+    report.ratio("training speed: this tree / baseline", new, old,
+                 baseline=f"revision {revision}, same machine, same run", target=2.0)
