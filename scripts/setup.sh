@@ -17,12 +17,15 @@ fi
 python -m pip install --quiet --upgrade pip "setuptools>=77" wheel
 python -m pip install --quiet --no-compile "torch==2.13.0"
 python -m pip install --quiet --no-compile -e ".[train,render,dev,export]"
-MPLBACKEND=Agg PYGAME_HIDE_SUPPORT_PROMPT=1 env -u PYTHONDONTWRITEBYTECODE python -c "
-import agents.export, agents.ppo, agents.residual_wrapper, diffdrive_gym.integrations.sb3
-import diffdrive_gym.render, diffdrive_gym.simulation.model
-import diffdrive_zoo.evaluate, diffdrive_zoo.post_method, diffdrive_zoo.reproduce_post
-import diffdrive_zoo.robustness, diffdrive_zoo.train_ppo
-import imageio.v2, matplotlib.pyplot, numba, onnx, onnxruntime, pygame, pytest, scipy.integrate
-import scipy.linalg, stable_baselines3, sympy.physics.mechanics, torch.utils.tensorboard
-"
+compile_imports() {  # import the modules named: Python writes their bytecode
+    MPLBACKEND=Agg PYGAME_HIDE_SUPPORT_PROMPT=1 env -u PYTHONDONTWRITEBYTECODE \
+        python -c "import importlib, sys; [importlib.import_module(m) for m in sys.argv[1:]]" "$@"
+}
+compile_imports agents.ppo agents.residual_wrapper diffdrive_zoo.train_ppo \
+    torch.utils.tensorboard onnx onnxruntime &  # two processes: both cores
+compile_imports agents.export diffdrive_gym.render diffdrive_gym.simulation.model \
+    diffdrive_zoo.evaluate diffdrive_zoo.post_method diffdrive_zoo.reproduce_post \
+    diffdrive_zoo.robustness imageio.v2 matplotlib.pyplot pygame pytest scipy.integrate \
+    sympy.physics.mechanics
+wait $!
 python -c "import torch, diffdrive_gym; print('diffdrive-gym', diffdrive_gym.__version__, '| torch', torch.__version__)"
