@@ -201,10 +201,14 @@ def child_environment(cache: Path, package_root: Path | None = None) -> dict[str
 
 
 def time_process(code: str, env: dict[str, str]) -> tuple[float, dict]:
-    """Wall time (s) of ``python -c code`` in a fresh process, and its JSON output (if any)."""
+    """Wall time (s) of ``python -c code`` in a fresh process, and its JSON output (if any).
+
+    The child runs in the first directory of ``env``'s PYTHONPATH (``python -c`` puts its
+    working directory first on the path: the package there is the one imported)."""
+    cwd = env.get("PYTHONPATH", "").split(os.pathsep)[0] or None
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, cwd=cwd)
     elapsed = time.perf_counter() - start
     if done.returncode != 0:
         raise RuntimeError(f"child process failed:\n{done.stderr}")

@@ -43,13 +43,13 @@ obs, _ = env.reset(seed=0)
 env.step(env.action_space.sample())
 usage = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"sympy_imported": "sympy" in sys.modules, "cpu_s": usage.ru_utime
-                  + usage.ru_stime, "in_process_s": time.perf_counter() - start}))
+                  + usage.ru_stime, "in_process_s": time.perf_counter() - start,
+                  "package": diffdrive_gym.__file__}))
 """
 
 FLOOR_CODE = """\
-import json, resource, sys, tempfile
+import json, resource
 import gymnasium, numba, numpy as np
-sys.path.insert(0, sys.argv[1] if len(sys.argv) > 1 else ".")
 @numba.njit("float64(float64[::1])", cache=True)
 def total(x):
     return x.sum()
@@ -82,7 +82,8 @@ def bench_startup(ctx: Context) -> None:
             cold_times.append(elapsed)
         cold = statistics.median(cold_times)
         report.value("cold: empty kernel cache", cold, "s",
-                     f"derive + generate + numba compile; runs {[round(t, 2) for t in cold_times]}")
+                     f"generate + numba compile (the model's source is shipped); runs "
+                     f"{[round(t, 2) for t in cold_times]}")
         warm_runs = [time_process(STARTUP_CODE, env) for _ in range(ctx.repeats(5, 3))]
         warm = statistics.median(t for t, _ in warm_runs)
         report.value("warm: cached kernels", warm, "s",
@@ -135,8 +136,13 @@ def bench_env_startup(ctx: Context) -> None:
         if base is not None:
             base_cold, base_warm = cold_and_warm(ctx, ENV_STARTUP_CODE, base,
                                                  ctx.repeats(2, 1))
-    floor = [time_process(FLOOR_CODE, child_environment(Path(tempfile.gettempdir())))
-             for _ in range(ctx.repeats(7, 3))]
+    with tempfile.TemporaryDirectory(prefix="diffdrive_gym_floor_") as tmp:
+        script = Path(tmp) / "floor.py"  # a file: numba caches functions of files only
+        script.write_text(FLOOR_CODE)
+        run = f"import runpy; runpy.run_path({str(script)!r})"
+        env = child_environment(Path(tmp))
+        time_process(run, env)  # compiles and caches
+        floor = [time_process(run, env) for _ in range(ctx.repeats(7, 3))]
 
     def wall(runs: list) -> float:
         return statistics.median(t for t, _ in runs)
@@ -146,6 +152,8 @@ def bench_env_startup(ctx: Context) -> None:
 
     if any(o["sympy_imported"] for _, o in cold + warm):
         raise RuntimeError("the env's start imported sympy: the shipped model source is stale")
+    if base is not None and not all(o["package"].startswith(str(base)) for _, o in base_cold):
+        raise RuntimeError(f"the baseline runs imported {base_cold[0][1]['package']}")
     report.value("env, cold: empty kernel cache", wall(cold), "s",
                  f"{cpu(cold)}; runs {[round(t, 2) for t, _ in cold]}; no sympy")
     report.value("env, warm: cached kernels", wall(warm), "s", cpu(warm))
