@@ -21,13 +21,17 @@ from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm
+from diffdrive_gym.engine.task import Task
+from diffdrive_gym.engine.terms import ObservationTerm, check_observation
 from diffdrive_gym.simulation.layout import check_hub_force
 from diffdrive_gym.simulation.params import RobotParams
 from diffdrive_gym.tasks.line.task import LineTask
-from diffdrive_gym.tasks.path.task import CURVATURE_OBSERVATIONS
-from diffdrive_gym.tasks.tracking.task import TrackingTask
+from diffdrive_gym.tasks.tracking.decoding import TrackingMeasurement
 from diffdrive_gym.validation import positive_number
+
+__all__ = ["Agent", "EnvSettings", "Integrator", "Measurement", "RowArray", "RowMemory",
+           "check_observation", "curvature_ahead", "curvature_preview", "decode", "decode_rows",
+           "interp_rows", "row_indices", "unwrap_env"]
 
 T = TypeVar("T")
 
@@ -63,13 +67,13 @@ class EnvSettings:
         hub_force: "wheel" or "post".
     """
 
-    task: TrackingTask = dataclasses.field(default_factory=LineTask)
+    task: Task = dataclasses.field(default_factory=LineTask)
     params: RobotParams = dataclasses.field(default_factory=RobotParams)
     hub_force: str = "wheel"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.task, TrackingTask):
-            raise ValueError(f"task must be a TrackingTask, got {self.task!r}")
+        if not isinstance(self.task, Task):
+            raise ValueError(f"task must be a Task, got {self.task!r}")
         object.__setattr__(self, "params", RobotParams.coerce(self.params))
         object.__setattr__(self, "hub_force", check_hub_force(self.hub_force))
 
@@ -81,8 +85,12 @@ class EnvSettings:
 
     @property
     def v_ref(self) -> float:
-        """m/s, the task's target forward speed."""
-        return self.task.v_ref
+        """m/s, the task's target forward speed (tracking tasks)."""
+        v_ref = getattr(self.task, "v_ref", None)
+        if v_ref is None:
+            raise ValueError(f"{type(self.task).__name__} has no target speed v_ref: this "
+                             "agent follows a reference (a tracking task: line or path)")
+        return v_ref
 
     @property
     def v_max(self) -> float:
@@ -100,12 +108,18 @@ class EnvSettings:
         return self.task.observation_terms()
 
     @functools.cached_property
+    def decoder(self) -> Any:
+        """The task's decoding (built once: ``act`` decodes with it each step)."""
+        return self.task.decoder(self.params)
+
+    @functools.cached_property
     def observation_index(self) -> dict[str, int]:
         """Observation name -> its index."""
         return {term.name: k for k, term in enumerate(self.observation_terms)}
 
     @property
     def observation_names(self) -> tuple[str, ...]:
+        """The env's observation components, in order."""
         return tuple(self.observation_index)
 
     @property
@@ -114,38 +128,9 @@ class EnvSettings:
         return self.v_ref / self.params.r
 
 
-@dataclasses.dataclass(frozen=True)
-class Measurement:
-    """An observation decoded into SI units: each field as listed for one observation;
-    for a batch (n, n_obs) each gains a leading row axis ((n,), (n, 2)).
-
-    Attributes:
-        cross_track_error: m, left of the reference > 0.
-        heading_error: rad, in (-pi, pi].
-        speed: m/s, forward speed of the wheel-base centre.
-        yaw_rate: rad/s.
-        wheel_rates: (2,) rad/s, phi1', phi2'.
-        currents: (2,) A, i1, i2.
-        previous_action: (2,) the last applied action, in [-1, 1].
-        cross_track_integral: m s, the env's integral of the cross-track error.
-        values: every observation component decoded, by name (the task's terms).
-    """
-
-    cross_track_error: float
-    heading_error: float
-    speed: float
-    yaw_rate: float
-    wheel_rates: np.ndarray
-    currents: np.ndarray
-    previous_action: np.ndarray
-    cross_track_integral: float
-    values: dict[str, float]
-
-
-CURVATURE_PREVIEW: tuple[tuple[str, float], ...] = tuple(
-    (name, ahead) for name, _, ahead in CURVATURE_OBSERVATIONS)
-"""The path task's curvature observations and how far (m of path ahead of the robot's
-foot point) each is read (``diffdrive_gym.tasks.path.task.CURVATURE_OBSERVATIONS``)."""
+Measurement = TrackingMeasurement
+"""A tracking task's observation decoded into SI units (its task's ``decoder``): for one
+observation, or with a leading row axis for a batch."""
 
 
 def interp_rows(x: Any, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
@@ -168,15 +153,11 @@ def interp_rows(x: Any, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     return np.where(x < xp[0], first, np.where(x >= xp[-1], last, inside))
 
 
-def curvature_preview(m: Measurement) -> tuple[np.ndarray, np.ndarray] | None:
+def curvature_preview(m: TrackingMeasurement) -> tuple[np.ndarray, np.ndarray] | None:
     """(distances (k,) m, curvatures 1/m: (k,), or (n, k) for a batch) of the path ahead,
     from the decoded observation, or None if the task observes no curvature (the line
     task)."""
-    if "curvature" not in m.values:
-        return None
-    present = [(d, m.values[name]) for name, d in CURVATURE_PREVIEW if name in m.values]
-    distances, curvatures = zip(*present, strict=True)
-    return np.array(distances), np.stack(curvatures, axis=-1).astype(np.float64)
+    return m.curvature_preview
 
 
 def curvature_ahead(m: Measurement, distance: float) -> float | np.ndarray | None:
@@ -190,80 +171,17 @@ def curvature_ahead(m: Measurement, distance: float) -> float | np.ndarray | Non
     return float(curvature) if curvature.ndim == 0 else curvature
 
 
-def check_observation(obs: Any, n_observations: int) -> np.ndarray:
-    """``obs`` as float64 (n_observations,), or ValueError for another shape or non-finite."""
-    try:
-        array = np.asarray(obs, dtype=np.float64)
-    except (TypeError, ValueError):
-        array = np.full(n_observations + 1, np.nan)
-    if array.shape != (n_observations,) or not np.all(np.isfinite(array)):
-        raise ValueError(
-            f"obs must be the single env's observation, {n_observations} finite numbers, "
-            f"got {obs!r}"
-        )
-    return array
+def decode_rows(obs: Any, settings: EnvSettings) -> Any:
+    """A checked batch (the decoder's ``batch``: float64 (n, n_obs) for a tracking task)
+    decoded by the env's task (``decoder.rows``): every field with a leading row axis."""
+    return settings.decoder.rows(obs)
 
 
-def check_observations(obs: Any, n_observations: int) -> tuple[np.ndarray, bool]:
-    """``obs`` as float64 (n, n_observations) and whether it was one observation
-    (n_observations,) rather than a batch; ValueError for another shape or non-finite."""
-    try:
-        array = np.asarray(obs, dtype=np.float64)
-    except (TypeError, ValueError):
-        array = np.full(n_observations + 1, np.nan)
-    single = array.ndim == 1
-    if (array.shape[-1:] != (n_observations,) or array.ndim not in (1, 2)
-            or not array.size or not np.all(np.isfinite(array))):
-        raise ValueError(
-            f"obs must be one observation of {n_observations} finite numbers or a batch "
-            f"(n, {n_observations}) of them, got {obs!r}")
-    return (array[None] if single else array), single
-
-
-def pairs(first: np.ndarray, second: np.ndarray) -> np.ndarray:
-    """Columns (n,) and (n,) side by side: (n, 2) (``np.stack`` costs more per call)."""
-    out = np.empty((len(first), 2))
-    out[:, 0] = first
-    out[:, 1] = second
-    return out
-
-
-def decode_rows(obs: np.ndarray, settings: EnvSettings) -> Measurement:
-    """:func:`decode` of a checked batch, float64 (n, n_obs): every field with a leading
-    row axis."""
-    terms = settings.observation_terms
-    values = {}
-    for k, term in enumerate(terms):
-        if term.decode is not None:
-            values[term.name] = term.decode(obs[:, k], term.params, settings.v_ref,
-                                            settings.params.r)
-    index = settings.observation_index
-    return Measurement(
-        cross_track_error=values["cross_track_error"],
-        heading_error=np.arctan2(obs[:, index["sin_heading_error"]],
-                                 obs[:, index["cos_heading_error"]]),
-        speed=values["speed_error"],
-        yaw_rate=values["yaw_rate"],
-        wheel_rates=pairs(values["wheel_rate_1"], values["wheel_rate_2"]),
-        currents=pairs(values["current_1"], values["current_2"]),
-        previous_action=pairs(values["previous_action_1"], values["previous_action_2"]),
-        cross_track_integral=values["cross_track_integral"],
-        values=values,
-    )
-
-
-def decode(obs: Any, settings: EnvSettings) -> Measurement:
-    """Undo the env's observation scaling, term by term (each term's ``decode``), for one
-    observation (fields as :class:`Measurement` lists them) or a batch (n, n_obs)."""
-    rows, single = check_observations(obs, len(settings.observation_terms))
-    m = decode_rows(rows, settings)
-    if not single:
-        return m
-    first = {field.name: getattr(m, field.name)[0]
-             for field in dataclasses.fields(Measurement) if field.name != "values"}
-    return Measurement(**{name: value if isinstance(value, np.ndarray) else float(value)
-                          for name, value in first.items()},
-                       values={name: float(v[0]) for name, v in m.values.items()})
+def decode(obs: Any, settings: EnvSettings) -> Any:
+    """The observation in SI units, as the env's task decodes it (``task.decoder``: a
+    :class:`~diffdrive_gym.tasks.tracking.decoding.TrackingMeasurement` for the line and
+    path tasks), for one observation or, with a leading row axis, a batch."""
+    return settings.decoder(obs)
 
 
 class RowMemory(Protocol):
@@ -386,6 +304,9 @@ class Agent(abc.ABC):
     """
 
     name: str = "agent"
+    reads: type | None = TrackingMeasurement
+    """What the agent reads from its task's decoding (``task.MEASUREMENT``): a task whose
+    decoding gives something else makes ``__init__`` raise ValueError. None: any task."""
 
     def __init__(
         self,
@@ -408,12 +329,20 @@ class Agent(abc.ABC):
         else:
             self.settings = EnvSettings(LineTask().replace(**overrides),
                                         RobotParams.coerce(params), hub_force or "wheel")
+        measurement = type(self.settings.task).MEASUREMENT
+        if self.reads is not None and not (measurement and issubclass(measurement, self.reads)):
+            raise ValueError(
+                f"agent {self.name!r} reads a {self.reads.__name__} and cannot run "
+                f"{type(self.settings.task).__name__}, whose observation decodes to "
+                f"{measurement.__name__ if measurement else 'nothing'}; use an agent made for "
+                "that task")
         self._memories: list[RowMemory] = []
         self.n_rows: int | None = None
         """Rows of the batch the agent acts on (None: any, until the next ``act``)."""
 
     @property
     def n_observations(self) -> int:
+        """The length of the observation the agent takes (the env's observation names)."""
         return len(self.settings.observation_names)
 
     def remember(self, memory: T) -> T:
@@ -443,7 +372,7 @@ class Agent(abc.ABC):
         the agent acts on (one observation per row, in order); the other rows' memory is
         left as it is (e.g. an episode's last observation, or a restarted env's first).
         """
-        batch, single = check_observations(obs, self.n_observations)
+        batch, single = self.settings.decoder.batch(obs)
         if rows is None:
             if self.n_rows is None:
                 self.start(len(batch))

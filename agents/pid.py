@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent, Integrator, curvature_ahead, decode_rows, pairs
+from agents.base import Agent, Integrator, curvature_ahead, decode_rows
+from diffdrive_gym.engine.terms import column_pairs
 from diffdrive_gym.tasks.tracking.task import INTEGRAL_LIMIT
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
@@ -125,5 +126,5 @@ class PIDAgent(Agent):
         speed = v_ref - g.speed_p * speed_error - g.speed_i * speed_integral
         # Unicycle -> wheel rates: v = r (phi1' + phi2') / 2, yaw rate = r (phi1' - phi2') / 2w.
         half_track = s.params.w * yaw_rate
-        rates = pairs(speed + half_track, speed - half_track) / s.params.r
+        rates = column_pairs(speed + half_track, speed - half_track) / s.params.r
         return self.to_action(self.feedforward_volts(rates))

@@ -89,5 +89,13 @@ def rollouts(env_id: str, agent: Any, starts: Sequence[tuple[dict | None, int]],
 
 def _reference(inner: Any, j: int) -> np.ndarray | None:
     """(m, 2) m, the samples of env j's current path, or None (the line task)."""
-    points = inner.task.drawing(inner.batch.geometry[j]).get("path_points")
-    return None if points is None else np.array(points)
+    return reference_of(inner.task, inner.batch.geometry[j])
+
+
+def reference_of(task: Any, geometry: np.ndarray) -> np.ndarray | None:
+    """(m, 2) m, the samples of the path a robot with this geometry row follows (the
+    task's drawn :class:`~diffdrive_gym.engine.shapes.Polyline`), or None (the line)."""
+    from diffdrive_gym.engine.shapes import Polyline
+
+    lines = [shape for shape in task.shapes(geometry) if isinstance(shape, Polyline)]
+    return np.array(lines[0].points) if lines else None
