@@ -11,6 +11,8 @@ named baseline revision, and the residual wrapper alone.
 - The wrapper's cost per vector step: ``LQRResidual`` (one batched LQR) against one
   single-observation LQR agent per env (the previous wrapper's structure, with this
   tree's agents), on the same observations.
+- Whether each pair of runs trained bitwise the same policy (its weights and VecNormalize
+  statistics): the speed-up must not change what is learnt.
 """
 
 from __future__ import annotations
@@ -50,6 +52,15 @@ def train_rate(tree: Path, out: Path, timesteps: int) -> float:
                     str(10 * timesteps)],
                    env=env, cwd=tree, check=True, capture_output=True, timeout=1800)
     return float(json.loads((out / "train_summary.json").read_text())["steps_per_s"])
+
+
+def same_policy(first: Path, second: Path) -> bool:
+    """Whether two runs' model.zip and vecnormalize.pkl hold bitwise the same policy."""
+    from diffdrive_zoo.compare import difference, normalisation, policy_weights
+
+    return all(difference(read(first / name), read(second / name))["bitwise_equal"]
+               for read, name in ((policy_weights, "model.zip"),
+                                  (normalisation, "vecnormalize.pkl")))
 
 
 def wrapper_step_seconds(ctx: Context) -> tuple[float, float]:
@@ -98,6 +109,11 @@ def bench_training(ctx: Context) -> None:
             rates["baseline"].append(train_rate(base, Path(tmp) / f"base{k}", timesteps))
             rates["this tree"].append(train_rate(REPO, Path(tmp) / f"new{k}", timesteps))
         elapsed = time.perf_counter() - start
+        same = [same_policy(Path(tmp) / f"base{k}", Path(tmp) / f"new{k}")
+                for k in range(len(rates["baseline"]))]
+    report.note(f"trained policies (weights and normalisation) bitwise equal between the "
+                f"trees in {sum(same)} of {len(same)} pairs"
+                + (": the same training, only faster" if all(same) else ""))
     old, new = statistics.median(rates["baseline"]), statistics.median(rates["this tree"])
     report.value(f"train_ppo.py {ENV_ID}, revision {revision}", old, "steps/s",
                  f"{timesteps} steps, runs {[round(r) for r in rates['baseline']]}")

@@ -11,13 +11,15 @@ rounding: measured at most 2.1e-7 on the shipped line policy's 10,000 inputs of
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import diffdrive_gym  # noqa: F401 - registers the envs
 from agents import AGENT_NAMES, make_agent
-from agents.base import EnvSettings, decode
+from agents.base import EnvSettings
 from diffdrive_gym.tasks.tracking.task import LOW_COST_ROBOT
 
 N = 5
@@ -97,22 +99,33 @@ def test_acting_on_some_rows_leaves_the_others(name: str) -> None:
                                   singles[1].act(observations[1, 5]))
 
 
-def test_decode_of_a_batch_is_decode_of_each_row() -> None:
-    env = gym.make("DiffDrivePath-v1")
-    settings = EnvSettings.from_env(env)
-    rows = []
-    for seed in range(3):
-        obs, _ = env.reset(seed=seed)
-        rows.append(env.step(np.array([0.3, 0.6], dtype=np.float32))[0])
-    batch = decode(np.array(rows), settings)
-    for j, obs in enumerate(rows):
-        one = decode(obs, settings)
-        assert isinstance(one.cross_track_error, float) and one.wheel_rates.shape == (2,)
-        assert batch.cross_track_error[j] == one.cross_track_error
-        assert batch.heading_error[j] == one.heading_error
-        np.testing.assert_array_equal(batch.wheel_rates[j], one.wheel_rates)
-        np.testing.assert_array_equal(batch.currents[j], one.currents)
-        assert {k: v[j] for k, v in batch.values.items()} == one.values
+@pytest.mark.parametrize("env_id", ["DiffDrivePath-v1", "DiffDriveParking-v0",
+                                    "DiffDriveParkingFlat-v0"])
+def test_decode_of_a_batch_is_decode_of_each_row(env_id: str) -> None:
+    """The task's decoder on a vector env's batch (a Dict of (n, k) arrays for the goal
+    env) gives each row's single decode in every field, bit for bit."""
+    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    decoder = EnvSettings.from_env(venv).decoder
+    venv.reset(seed=0)
+    obs = venv.step(np.tile(np.array([0.3, 0.6], dtype=np.float32), (3, 1)))[0]
+    batch = decoder(obs)
+    for j in range(3):
+        row = ({key: value[j] for key, value in obs.items()} if isinstance(obs, dict)
+               else obs[j])
+        one = decoder(row)
+        assert one.wheel_rates.shape == (2,) and isinstance(one.speed, float)
+        for field in dataclasses.fields(one):
+            single, batched = getattr(one, field.name), getattr(batch, field.name)
+            if field.name == "values":
+                assert {k: v[j] for k, v in batched.items()} == single
+            elif field.name == "curvature_preview":
+                np.testing.assert_array_equal(batched[0], single[0])
+                np.testing.assert_array_equal(batched[1][j], single[1])
+            elif single is None:
+                assert batched is None
+            else:
+                np.testing.assert_array_equal(batched[j], single)
+    venv.close()
 
 
 def test_batch_size_and_rows_are_checked() -> None:

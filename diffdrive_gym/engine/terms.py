@@ -322,6 +322,24 @@ def check_observations(obs: Any, n_observations: int) -> tuple[np.ndarray, bool]
     return (array[None] if single else array), single
 
 
+def measurement_row(measurement: Any, j: int) -> Any:
+    """Row j of a decoded batch (a decoder's measurement dataclass whose fields carry a
+    leading row axis), as one observation's: numbers as floats, (n, k) arrays as (k,),
+    ``values`` by name, a (distances, readings (n, k)) pair as (distances, readings[j]),
+    None kept."""
+    fields = {}
+    for field in dataclasses.fields(measurement):
+        value = getattr(measurement, field.name)
+        if isinstance(value, dict):
+            value = {name: float(v[j]) for name, v in value.items()}
+        elif isinstance(value, tuple):
+            value = (value[0], value[1][j])
+        elif value is not None:
+            value = value[j] if value.ndim > 1 else float(value[j])
+        fields[field.name] = value
+    return type(measurement)(**fields)
+
+
 def column_pairs(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """Columns (n,) and (n,) side by side: (n, 2) (``np.stack`` costs more per call)."""
     out = np.empty((len(first), 2))

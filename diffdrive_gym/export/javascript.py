@@ -2,7 +2,7 @@
 
 - :func:`model_js`: the model's ``constants(p, c)`` and ``rhs(s, v, c, out)`` printed by
   sympy's JavaScript printer from the shared hoist/cse pipeline
-  (:func:`diffdrive_gym.simulation.codegen.model_code`, the one behind the numba kernels
+  (:func:`diffdrive_gym.simulation.model_source.model_code`, the one behind the numba kernels
   and the C header), as ``(function () { ...; return {constants, rhs, N_CONSTANTS}; })()``.
 - :func:`kernels_js`: any kernel module that
   :func:`~diffdrive_gym.simulation.codegen.load_kernels` compiles (the core's RK4 for

@@ -79,7 +79,7 @@ class CModel:
 
 def c_model(hub_force: str) -> CModel:
     """The model's C99 statements, printed from the shared pipeline
-    (:func:`diffdrive_gym.simulation.codegen.model_code`)."""
+    (:func:`diffdrive_gym.simulation.model_source.model_code`)."""
     from sympy.printing.c import C99CodePrinter
 
     from diffdrive_gym.simulation.codegen import printed_model

@@ -9,7 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm, check_observations, column_pairs
+from diffdrive_gym.engine.terms import (
+    ObservationTerm,
+    check_observations,
+    column_pairs,
+    measurement_row,
+)
 from diffdrive_gym.tasks.parking.quantities import GOAL_SIZE, POSITION_SCALE, SPEED_SCALE
 
 
@@ -45,16 +50,7 @@ class GoalMeasurement:
 
     def row(self, j: int) -> GoalMeasurement:
         """Row j of a batch's measurement, as one observation's (floats, arrays)."""
-        fields = {}
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if field.name == "values":
-                fields["values"] = {name: float(v[j]) for name, v in value.items()}
-            elif value is None:
-                fields[field.name] = None
-            else:
-                fields[field.name] = value[j] if value.ndim > 1 else float(value[j])
-        return GoalMeasurement(**fields)
+        return measurement_row(self, j)
 
 
 def _poses(vectors: np.ndarray) -> np.ndarray:

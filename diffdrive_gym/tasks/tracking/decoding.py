@@ -9,7 +9,12 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm, check_observations, column_pairs
+from diffdrive_gym.engine.terms import (
+    ObservationTerm,
+    check_observations,
+    column_pairs,
+    measurement_row,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,16 +50,7 @@ class TrackingMeasurement:
 
     def row(self, j: int) -> TrackingMeasurement:
         """Row j of a batch's measurement, as one observation's (floats, (2,) arrays)."""
-        fields = {}
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if field.name == "values":
-                fields["values"] = {name: float(v[j]) for name, v in value.items()}
-            elif field.name == "curvature_preview":
-                fields[field.name] = None if value is None else (value[0], value[1][j])
-            else:
-                fields[field.name] = value[j] if value.ndim > 1 else float(value[j])
-        return TrackingMeasurement(**fields)
+        return measurement_row(self, j)
 
 
 
