@@ -156,7 +156,7 @@ class PPOAgent(Agent):
     which :meth:`reset` forgets. A residual policy (``residual`` there;
     :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
     is given the observation, the LQR's command and the older residuals, and the action
-    is the LQR's plus ``scale`` times the network's. :attr:`last_input` is what the
+    is the LQR's plus ``scale`` times the network's. ``last_input`` is what the
     network was last given ((n_in,) for one observation, (n, n_in) for a batch).
 
     The network runs compiled (:class:`agents.network.CompiledActor`: microseconds per

@@ -694,8 +694,11 @@ def _constant_int(node: ast.expr) -> int | None:
 
 
 def _is_header(node: ast.stmt) -> bool:
-    """The generated module's header: imports, the PLAIN switch, ``if not PLAIN:``."""
+    """The generated module's header: imports, the PLAIN switch, ``if not PLAIN:``, the
+    entry points' lazy-compiling wrapper (``class Entry``, numba's side of ``kernel``)."""
     if isinstance(node, (ast.Import, ast.ImportFrom)):
+        return True
+    if isinstance(node, ast.ClassDef) and node.name == "Entry":
         return True
     if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "PLAIN"
                                             for t in node.targets):
