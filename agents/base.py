@@ -17,7 +17,7 @@ import abc
 import dataclasses
 import functools
 import math
-from typing import Any, Protocol, TypeVar
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -32,8 +32,6 @@ from diffdrive_gym.validation import positive_number
 __all__ = ["Agent", "EnvSettings", "Integrator", "Measurement", "RowArray", "RowMemory",
            "check_observation", "curvature_ahead", "curvature_preview", "decode", "decode_rows",
            "interp_rows", "row_indices", "unwrap_env"]
-
-T = TypeVar("T")
 
 
 def unwrap_env(env: Any) -> Any:
@@ -247,7 +245,7 @@ class Integrator:
 
 
 class RowArray:
-    """A per-row array ``value`` (n, *shape), ``fill`` when new (a :class:`RowMemory`)."""
+    """A per-row array ``value`` (n, ``*shape``), ``fill`` when new (a :class:`RowMemory`)."""
 
     def __init__(self, shape: tuple[int, ...] = (), fill: float = 0.0) -> None:
         self.shape, self.fill = tuple(shape), float(fill)
@@ -345,7 +343,7 @@ class Agent(abc.ABC):
         """The length of the observation the agent takes (the env's observation names)."""
         return len(self.settings.observation_names)
 
-    def remember(self, memory: T) -> T:
+    def remember(self, memory: Any) -> Any:
         """Register per-row memory (:class:`RowMemory`, or another agent this one runs)
         for :meth:`reset` and :meth:`act` to manage; returns it."""
         self._memories.append(memory)

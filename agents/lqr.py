@@ -187,7 +187,7 @@ class LQRAgent(Agent):
     Per step: z from the observation, V = V0 - gain @ z (each product summed in z's
     order, as the C export does, so a row's action does not depend on the batch it is
     in), action = V / v_max clipped to [-1, 1]. The integrators are the agent's own, one
-    per row of a batch, reset by :meth:`reset`, with
+    per row of a batch, reset by :meth:`~agents.base.Agent.reset`, with
     anti-windup: the cross-track error is integrated only while abs(e) <=
     ``integral_band`` m (0.1; a 0.5 m start would otherwise wind it up and overshoot
     the line by about 12 cm instead of 2 to 3 cm) and the integral is clipped to +-2 m s

@@ -83,8 +83,8 @@ class PIDAgent(Agent):
     (taken only while abs(e) <= ``integral_band``, clipped like the env's, obs 11, to
     +-2 m s; it cancels the yaw-rate bias of mismatched motors) and Z its speed integral
     (cancels the speed bias; bounded so that ki Z <= ``max_speed_correction`` v_ref).
-    Both are reset by :meth:`reset`, one per row of a batch. The voltages are clipped to
-    +-v_max.
+    Both are reset by :meth:`~agents.base.Agent.reset`, one per row of a batch. The
+    voltages are clipped to +-v_max.
 
     On the path task (whose observation has the path's curvature) the yaw-rate command
     gains the feed-forward v_ref k, k the curvature ``curvature_lead`` m ahead of the

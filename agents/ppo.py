@@ -153,7 +153,7 @@ class PPOAgent(Agent):
     refused with a ValueError. A policy trained with a command history of length L
     (``command_history`` there; :mod:`diffdrive_gym.integrations.command_history`) is given the
     observation followed by the agent's own last L commands before the previous one,
-    which :meth:`reset` forgets. A residual policy (``residual`` there;
+    which :meth:`~agents.base.Agent.reset` forgets. A residual policy (``residual`` there;
     :mod:`agents.residual`) corrects an LQR that the agent runs beside it: the network
     is given the observation, the LQR's command and the older residuals, and the action
     is the LQR's plus ``scale`` times the network's. ``last_input`` is what the
@@ -249,7 +249,8 @@ class PPOAgent(Agent):
         """The deterministic action for one observation (n_obs,): float32 (2,), or for a
         batch (n, n_obs): float32 (n, 2), in [-1, 1] (``rows``: see
         :meth:`agents.base.Agent.act`). The command history and the LQR's integrators
-        (if the policy has them) are kept per row and forgotten by :meth:`reset`."""
+        (if the policy has them) are kept per row and forgotten by
+        :meth:`~agents.base.Agent.reset`."""
         action = super().act(obs, rows)
         if action.ndim == 1:
             self.last_input = self.last_input[0]
