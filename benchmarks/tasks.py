@@ -1,5 +1,7 @@
 """``tasks``: the step cost at N = 1024 of the path task and of the realism options
-(``DiffDriveLineRandomized-v1``) against the plain line task, whole episodes."""
+(``DiffDriveLineRandomized-v1``) against the plain line task, whole episodes; the cost is
+the process's CPU time (the step is serial here), which other jobs on the machine move
+far less than the wall time (printed beside it)."""
 
 from __future__ import annotations
 
@@ -31,20 +33,29 @@ def bench_tasks(ctx: Context) -> None:
     # Each measurement is one whole episode (400 steps, then every env restarts at once),
     # so every task pays its share of resets: a path is drawn and packed per episode.
     episode = 400
+    # The CPU time of this (single-threaded) process is the step's cost; wall time is
+    # reported too but moves with other jobs on a shared machine.
     rates: dict[str, list[float]] = {env_id: [] for env_id in ids}
+    cpu_rates: dict[str, list[float]] = {env_id: [] for env_id in ids}
     for _ in range(ctx.repeats(3, 2)):  # interleaved, so load changes hit all alike
         for env_id, venv in envs.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             for _ in range(episode):
                 venv.step(actions)
             rates[env_id].append(n * episode / (time.perf_counter() - start))
+            cpu_rates[env_id].append(n * episode / (time.process_time() - start_cpu))
     medians = {env_id: statistics.median(values) for env_id, values in rates.items()}
+    cpu = {env_id: statistics.median(values) for env_id, values in cpu_rates.items()}
     for env_id, venv in envs.items():
         report.value(f"{env_id}, N = 1024", medians[env_id], "env-steps/s",
-                     f"{venv.unwrapped.batch.n_substeps} RK4 substeps")
-    line, path, realism = (medians[env_id] for env_id in ids)
+                     f"{venv.unwrapped.batch.n_substeps} RK4 substeps; per CPU second: "
+                     f"{cpu[env_id]:,.0f}")
+    line, path, realism = (cpu[env_id] for env_id in ids)
     report.ratio("1.3 / (path cost / line cost)", 1.3 * path, line,
-                 baseline="target: the path task within 1.3x of the line task", target=1.0)
+                 baseline="target: the path task within 1.3x of the line task (CPU time)",
+                 target=1.0)
+    report.value("path cost / line cost, wall time", medians[ids[0]] / medians[ids[1]], "x",
+                 "moves with the machine's load")
     rng = np.random.default_rng(0)
     for env_id in ids[:2]:
         batch = envs[env_id].unwrapped.batch
@@ -52,6 +63,9 @@ def bench_tasks(ctx: Context) -> None:
         report.value(f"{env_id}: one episode reset", reset * 1e6, "us",
                      "the path task draws and packs a random path")
     report.ratio("1.2 / (randomized cost / plain cost)", 1.2 * realism, line,
-                 baseline="target: noise, delay, parameter ranges within 1.2x", target=1.0)
+                 baseline="target: noise, delay, parameter ranges within 1.2x (CPU time)",
+                 target=1.0)
+    report.value("randomized cost / plain cost, wall time", medians[ids[0]] / medians[ids[2]],
+                 "x", "moves with the machine's load")
 
 
