@@ -17,6 +17,7 @@ import abc
 import dataclasses
 import functools
 import math
+from collections.abc import Mapping
 from typing import Any, Protocol
 
 import numpy as np
@@ -247,12 +248,13 @@ class Integrator:
 class RowArray:
     """A per-row array ``value`` (n, ``*shape``), ``fill`` when new (a :class:`RowMemory`)."""
 
-    def __init__(self, shape: tuple[int, ...] = (), fill: float = 0.0) -> None:
-        self.shape, self.fill = tuple(shape), float(fill)
+    def __init__(self, shape: tuple[int, ...] = (), fill: float = 0.0,
+                 dtype: Any = np.float64) -> None:
+        self.shape, self.fill, self.dtype = tuple(shape), fill, dtype
         self.start(1)
 
     def start(self, n: int) -> None:
-        self.value = np.full((n, *self.shape), self.fill)
+        self.value = np.full((n, *self.shape), self.fill, dtype=self.dtype)
 
     def reset(self, rows: np.ndarray) -> None:
         self.value[rows] = self.fill
@@ -262,6 +264,13 @@ class RowArray:
 
     def set_state(self, arrays: list[np.ndarray]) -> None:
         (self.value,) = arrays
+
+
+def batch_rows(batch: Any) -> int:
+    """The rows of a checked batch: (n, n_obs), or a Dict of (n, k) arrays (goal envs)."""
+    if isinstance(batch, Mapping):
+        return len(next(iter(batch.values())))
+    return len(batch)
 
 
 def row_indices(rows: Any, n: int | None) -> np.ndarray:
@@ -371,11 +380,12 @@ class Agent(abc.ABC):
         left as it is (e.g. an episode's last observation, or a restarted env's first).
         """
         batch, single = self.settings.decoder.batch(obs)
+        n = batch_rows(batch)
         if rows is None:
             if self.n_rows is None:
-                self.start(len(batch))
-            elif len(batch) != self.n_rows:
-                raise ValueError(f"obs has {len(batch)} row(s), but the agent holds the memory "
+                self.start(n)
+            elif n != self.n_rows:
+                raise ValueError(f"obs has {n} row(s), but the agent holds the memory "
                                  f"of {self.n_rows}: call reset() before acting on another "
                                  "batch")
             actions = self.act_rows(batch)
@@ -384,8 +394,8 @@ class Agent(abc.ABC):
                 raise ValueError("act(obs, rows) acts on rows of a batch: act on the whole "
                                  "batch first (or start(n))")
             indices = row_indices(rows, self.n_rows)
-            if len(indices) != len(batch):
-                raise ValueError(f"obs has {len(batch)} row(s) for {len(indices)} rows")
+            if len(indices) != n:
+                raise ValueError(f"obs has {n} row(s) for {len(indices)} rows")
             actions = self._act_on(indices, batch)
         return actions[0] if single else actions
 

@@ -305,10 +305,11 @@ def check_observation(obs: Any, n_observations: int) -> np.ndarray:
     return array
 
 
-def check_observations(obs: Any, n_observations: int) -> tuple[np.ndarray, bool]:
+def check_observations(obs: Any, n_observations: int, name: str = "obs"
+                       ) -> tuple[np.ndarray, bool]:
     """``obs`` as float64 (n, n_observations) and whether it was one observation
     (n_observations,) rather than a batch (a vector env's, one row per robot);
-    ValueError for another shape or a non-finite value."""
+    ValueError naming ``name`` for another shape or a non-finite value."""
     try:
         array = np.asarray(obs, dtype=np.float64)
     except (TypeError, ValueError):
@@ -316,9 +317,8 @@ def check_observations(obs: Any, n_observations: int) -> tuple[np.ndarray, bool]
     single = array.ndim == 1
     if (array.shape[-1:] != (n_observations,) or array.ndim not in (1, 2)
             or not array.size or not np.all(np.isfinite(array))):
-        raise ValueError(
-            f"obs must be one observation of {n_observations} finite numbers or a batch "
-            f"(n, {n_observations}) of them, got {obs!r}")
+        raise ValueError(f"{name} must be {n_observations} finite numbers or a batch "
+                         f"(n, {n_observations}) of them, got {obs!r}")
     return (array[None] if single else array), single
 
 

@@ -1,5 +1,12 @@
-"""How agents read the parking task's observation: :class:`GoalMeasurement`, for one
-observation or a batch (one row per robot of a vector env) by the same code."""
+"""How agents read the parking task's observation: :class:`GoalMeasurement`.
+
+An agent is given the env's own observation: the goal env's Dict (``observation``,
+``achieved_goal``, ``desired_goal``) or the flat id's Box, one observation or a vector
+env's batch of them (a Dict of (n, k) arrays, as Gymnasium's ``batch_space`` gives, or
+(n, n_obs)), decoded by the same code. Both decode to the same measurement, the goal in
+the robot's frame, so an agent that reads a :class:`GoalMeasurement` runs on either id
+unchanged.
+"""
 
 from __future__ import annotations
 
@@ -17,6 +24,10 @@ from diffdrive_gym.engine.terms import (
 )
 from diffdrive_gym.tasks.parking.quantities import GOAL_SIZE, POSITION_SCALE, SPEED_SCALE
 
+GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+"""The goal env's Dict keys, in the order their components follow one another in the
+task's observation terms (``env.observation_names``)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class GoalMeasurement:
@@ -26,7 +37,7 @@ class GoalMeasurement:
     Attributes:
         goal_forward, goal_left: m, the goal's position in the robot's frame (ahead, to
             its left).
-        goal_heading: rad, the goal's heading - the robot's, in (-pi, pi].
+        goal_heading: rad, the goal's heading - the robot's, in [-pi, pi].
         speed: m/s, forward speed (from the measured wheel rates).
         yaw_rate: rad/s (from the measured wheel rates).
         wheel_rates: (2,) rad/s; currents: (2,) A; previous_action: (2,) in [-1, 1].
@@ -96,18 +107,18 @@ class GoalDecoder:
         dict), and whether it was one observation."""
         if self.flat:
             return check_observations(obs, len(self.terms))
-        if not isinstance(obs, Mapping) or not {"observation", "achieved_goal",
-                                                "desired_goal"} <= set(obs):
+        if not isinstance(obs, Mapping) or not set(GOAL_KEYS) <= set(obs):
             raise ValueError("obs must be the goal env's Dict observation (observation, "
                              f"achieved_goal, desired_goal), got {obs!r}")
         sizes = {"observation": self.n_own, "achieved_goal": GOAL_SIZE,
                  "desired_goal": GOAL_SIZE}
-        checked = {key: check_observations(obs[key], size) for key, size in sizes.items()}
+        checked = {key: check_observations(obs[key], size, f"obs[{key!r}]")
+                   for key, size in sizes.items()}
         singles = {single for _, single in checked.values()}
-        counts = {len(rows) for rows, _ in checked.values()}
-        if len(singles) != 1 or len(counts) != 1:
-            raise ValueError("obs's observation, achieved_goal and desired_goal must all be "
-                             f"one observation's or all a batch of the same rows, got {obs!r}")
+        counts = [len(rows) for rows, _ in checked.values()]
+        if len(singles) != 1 or len(set(counts)) != 1:
+            raise ValueError(f"obs's parts hold {counts[0]}, {counts[1]} and {counts[2]} rows: "
+                             "a batch has as many of each")
         return {key: rows for key, (rows, _) in checked.items()}, singles.pop()
 
     def rows(self, obs: Any) -> GoalMeasurement:
