@@ -246,10 +246,11 @@ class Integrator:
 
 
 class RowArray:
-    """A per-row array ``value`` (n, ``*shape``), ``fill`` when new (a :class:`RowMemory`)."""
+    """A per-row array ``value`` (n, ``*shape``) of numpy ``dtype``, ``fill`` when new (a
+    :class:`RowMemory`)."""
 
     def __init__(self, shape: tuple[int, ...] = (), fill: float = 0.0,
-                 dtype: Any = np.float64) -> None:
+                 dtype: str = "float64") -> None:
         self.shape, self.fill, self.dtype = tuple(shape), fill, dtype
         self.start(1)
 

@@ -134,8 +134,8 @@ class MoveToPoseAgent(Agent):
         self._stop_distance = self.gains.stop_fraction * task.position_tolerance
         self._stop_heading = self.gains.stop_fraction * task.heading_tolerance
         self._rows = {name: self.remember(RowArray(shape, dtype=dtype)) for name, shape, dtype in (
-            ("direction", (), np.float64), ("aligning", (), np.bool_), ("speed", (), np.float64),
-            ("wheel_integral", (2,), np.float64), ("started", (), np.bool_))}
+            ("direction", (), "float64"), ("aligning", (), "bool"), ("speed", (), "float64"),
+            ("wheel_integral", (2,), "float64"), ("started", (), "bool"))}
 
     @property
     def _memory(self) -> dict[str, np.ndarray]:
