@@ -17,8 +17,8 @@ Threads: with ``threads`` > 1 (:attr:`RobotBatch.threads`; default from the envi
 variable ``DIFFDRIVE_GYM_THREADS``, else 1) a step is split into that many contiguous
 blocks of robots, each stepped by the same compiled kernel (which releases the GIL) in
 its own thread with its own scratch; robots do not interact, so the result is the
-serial step's bit for bit. It pays for large batches on a machine with a core to spare
-(N = 1024 on 2 cores: about 1.9x, ``scripts/benchmark.py --only threads``); blocks are
+serial step's bit for bit. It can pay only for large batches on a machine with a core
+to spare (measured by ``scripts/benchmark.py --only threads``); blocks are
 never smaller than ``MIN_THREAD_ROWS`` robots. Leave it at 1 where another process or
 library already uses the cores (``scripts/train_ppo.py`` trains on 32 robots with one
 torch thread and keeps the step serial).
