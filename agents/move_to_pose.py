@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent
+from agents.base import Agent, RowArray, decode_rows
 from diffdrive_gym.tasks.parking.decoding import GoalMeasurement
 from diffdrive_gym.validation import check_fields, coerce_dataclass
 
@@ -119,7 +119,8 @@ class MoveToPoseAgent(Agent):
     It acts on the env's own observation: the goal env's Dict or the flat id's array, one
     or a vector env's batch (a Dict of (n, k) arrays or (n, n_obs)), with its memory (the
     direction, the aligning flag, the last speed command, the wheel integrals) per row;
-    :meth:`reset` forgets every row or some (``rows``: indices or a boolean mask).
+    :meth:`~agents.base.Agent.reset` forgets every row or some (``rows``: indices or a
+    boolean mask).
     """
 
     name = "move_to_pose"
@@ -132,55 +133,22 @@ class MoveToPoseAgent(Agent):
         task = self.settings.task
         self._stop_distance = self.gains.stop_fraction * task.position_tolerance
         self._stop_heading = self.gains.stop_fraction * task.heading_tolerance
-        self._memory: dict[str, np.ndarray] = {}
-        self.n_rows: int | None = None
-        """Rows of the batch the agent acts on (None: any, until the next ``act``)."""
+        self._rows = {name: self.remember(RowArray(shape, dtype=dtype)) for name, shape, dtype in (
+            ("direction", (), "float64"), ("aligning", (), "bool"), ("speed", (), "float64"),
+            ("wheel_integral", (2,), "float64"), ("started", (), "bool"))}
 
-    # Per-row memory ----------------------------------------------------------------------
+    @property
+    def _memory(self) -> dict[str, np.ndarray]:
+        """The per-row memory by name (the direction, the aligning flag, the last speed
+        command, the wheel integrals, whether a row has acted), each (n, ...)."""
+        return {name: memory.value for name, memory in self._rows.items()}
 
-    def _start(self, n: int) -> None:
-        self._memory = {"direction": np.zeros(n), "aligning": np.zeros(n, dtype=bool),
-                        "speed": np.zeros(n), "wheel_integral": np.zeros((n, 2)),
-                        "started": np.zeros(n, dtype=bool)}
-        self.n_rows = n
-
-    def reset(self, rows: Any = None) -> None:
-        """Forget the previous episode of every row, or of ``rows`` (indices or a boolean
-        mask over the batch). Call after ``env.reset``."""
-        if rows is None:
-            self.n_rows = None
-            return
-        index = np.asarray(rows)
-        if index.dtype != np.bool_ and not np.issubdtype(index.dtype, np.integer):
-            raise ValueError(f"rows must be row indices or a boolean mask, got {rows!r}")
-        if self.n_rows is None:
-            return
-        try:
-            for value in self._memory.values():
-                value[index] = 0
-        except IndexError:
-            raise ValueError(f"rows must index the {self.n_rows} row(s) of the batch, got "
-                             f"{rows!r}") from None
-
-    # Acting ------------------------------------------------------------------------------
-
-    def act(self, obs: Any) -> np.ndarray:
-        """The action for one observation: float32 (2,), or for a batch: float32 (n, 2),
-        in [-1, 1] (the Dict or the flat observation, as the env gives it)."""
-        m = self.settings.decoder(obs)
-        single = np.ndim(m.goal_forward) == 0
-        rows = 1 if single else len(m.goal_forward)
-        if self.n_rows is None:
-            self._start(rows)
-        elif rows != self.n_rows:
-            raise ValueError(f"obs has {rows} row(s), but the agent holds the memory of "
-                             f"{self.n_rows}: call reset() before acting on another batch")
-        columns = [np.atleast_1d(np.asarray(value, dtype=np.float64)) for value in
-                   (m.goal_forward, m.goal_left, m.goal_heading)]
-        wheel_rates = np.atleast_2d(m.wheel_rates)
-        volts = self._volts(*columns, wheel_rates)
-        action = self.to_action(volts)
-        return action[0] if single else action
+    def act_rows(self, obs: Any) -> np.ndarray:
+        """The actions for a checked batch (the decoder's ``batch``: a Dict of (n, k)
+        arrays or (n, n_obs)): float32 (n, 2) in [-1, 1]."""
+        m = decode_rows(obs, self.settings)
+        return self.to_action(self._volts(m.goal_forward, m.goal_left, m.goal_heading,
+                                          m.wheel_rates))
 
     def _commands(self, forward: np.ndarray, left: np.ndarray, heading: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:

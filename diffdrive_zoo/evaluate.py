@@ -63,6 +63,7 @@ from diffdrive_zoo import parking_evaluation
 from diffdrive_zoo.robustness import AGENTS as ROBUSTNESS_AGENTS
 from diffdrive_zoo.robustness import EPISODES as ROBUSTNESS_EPISODES
 from diffdrive_zoo.robustness import main as robustness_main
+from diffdrive_zoo.rollout import reference_of, rollouts
 
 EVALUATION_SEED = 2026
 POST_CASE = {"motor_constants": (1.0, 0.99), "initial_pose": (0.0, 0.0, 0.0)}
@@ -118,6 +119,20 @@ def evaluation_set(n_random: int = 24, seed: int = EVALUATION_SEED) -> list[tupl
     return episodes
 
 
+def run_episodes(env_id: str, agent: Any, episodes: list[tuple[str, dict | None, int]],
+                 **env_kwargs: Any) -> list[Episode]:
+    """Every (name, reset options, reset seed) episode of ``agent`` on ``env_id``, all at
+    once (:func:`diffdrive_zoo.rollout.rollouts`: the same episodes as
+    :func:`run_episode` one by one)."""
+    runs = rollouts(env_id, agent, [(options, seed) for _, options, seed in episodes],
+                    **env_kwargs)
+    dt = agent.settings.control_dt
+    return [Episode(name, dt * np.arange(len(run.pose)), run.pose, run.cross_track_error,
+                    run.speed, np.clip(run.actions, -1, 1), run.rewards, run.terminated,
+                    run.progress, run.reference)
+            for (name, _, _), run in zip(episodes, runs, strict=True)]
+
+
 def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 0) -> Episode:
     """One episode of ``agent`` from ``env.reset(seed=seed, options=options)``."""
     obs, info = env.reset(seed=seed, options=options)
@@ -144,11 +159,8 @@ def run_episode(env: gym.Env, agent: Any, name: str, options: dict, seed: int = 
 
 def reference_points(env: gym.Env) -> np.ndarray | None:
     """(m, 2) m, the samples of the current episode's path, or None (the line task)."""
-    from diffdrive_gym.engine.shapes import Polyline
-
     inner = env.unwrapped
-    lines = [s for s in inner.task.shapes(inner.batch.geometry[0]) if isinstance(s, Polyline)]
-    return np.array(lines[0].points) if lines else None
+    return reference_of(inner.task, inner.batch.geometry[0])
 
 
 def evaluate_agent(env: gym.Env, agent: Any, n_random: int, records: list | None = None
@@ -184,8 +196,14 @@ def recorded(env: gym.Env, name: str, records: list | None) -> gym.Env:
 
 def run_cases(env: gym.Env, agent: Any, cases: list[tuple], records: list | None
               ) -> list[Episode]:
-    """``run_episode`` for each (name, options[, seed]) case; with ``records``, each
-    episode's record is appended there too (its case named as the episode)."""
+    """``run_episode`` for each (name, options[, seed]) case: without ``records`` all at
+    once (:func:`run_episodes` on ``env``'s id: the same episodes); with ``records``
+    (``env`` a :class:`~diffdrive_gym.render.replay.RecordEpisodes`) one by one in
+    ``env``, each episode's record appended there (its case named as the episode)."""
+    if records is None:
+        return run_episodes(env.spec.id, agent, [(name, options, *(seed or [0]))
+                                                 for name, options, *seed in cases],
+                            max_episode_steps=env.spec.max_episode_steps, **env.spec.kwargs)
     runs = []
     for name, options, *seed in cases:
         if records is not None:

@@ -2,6 +2,11 @@
 # Create .venv (if missing) and install diffdrive-gym with everything the main job and the
 # tests need. torch is pinned first: 2.13.0 is a CPU build, while an unpinned torch (or an
 # unpinned stable-baselines3 in an empty venv) would pull a multi-GB CUDA build.
+# pip byte-compiles every file it installs, used or not: with a warm pip cache that was most
+# of the setup's time (2 of its 3 minutes here). So the packages are installed without it
+# (--no-compile), and the modules the programs and the tests import are compiled once by
+# importing them (Python writes their bytecode as it goes, even where
+# PYTHONDONTWRITEBYTECODE is set for the rest of the job, as pip's compile would have).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -10,6 +15,17 @@ if [ ! -x .venv/bin/python ]; then
 fi
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip "setuptools>=77" wheel
-python -m pip install --quiet "torch==2.13.0"
-python -m pip install --quiet -e ".[train,render,dev,export]"
+python -m pip install --quiet --no-compile "torch==2.13.0"
+python -m pip install --quiet --no-compile -e ".[train,render,dev,export]"
+compile_imports() {  # import the modules named: Python writes their bytecode
+    MPLBACKEND=Agg PYGAME_HIDE_SUPPORT_PROMPT=1 env -u PYTHONDONTWRITEBYTECODE \
+        python -c "import importlib, sys; [importlib.import_module(m) for m in sys.argv[1:]]" "$@"
+}
+compile_imports agents.ppo agents.residual_wrapper diffdrive_zoo.train_ppo \
+    torch.utils.tensorboard onnx onnxruntime &  # two processes: both cores
+compile_imports agents.export diffdrive_gym.render diffdrive_gym.simulation.model \
+    diffdrive_zoo.evaluate diffdrive_zoo.post_method diffdrive_zoo.reproduce_post \
+    diffdrive_zoo.robustness imageio.v2 matplotlib.pyplot pygame pytest scipy.integrate \
+    sympy.physics.mechanics
+wait $!
 python -c "import torch, diffdrive_gym; print('diffdrive-gym', diffdrive_gym.__version__, '| torch', torch.__version__)"

@@ -3,9 +3,10 @@ unusable and unsafe locations.
 
 Every check runs ``simulate()`` in a fresh ``python -c`` process whose cache directory
 (``DIFFDRIVE_GYM_CACHE_DIR``) is a temporary one, so the user's cache is never touched.
-A cold build (sympy derivation + numba compilation) takes ~8-10 s here, so one
-directory is shared by the whole module, in order: three processes start together on
-it and one builds while the others wait for it, a warm process reuses it, then a
+A cold build (generation + numba compilation; the model's derived source is shipped,
+so no process imports sympy) takes several seconds here, so one directory is shared by
+the whole module, in order: three processes start together on it and one builds while
+the others wait for it, a warm process reuses it, then a
 truncated generated file and a corrupted numba cache are each repaired by the next
 process (three cold phases in all). Locations that cannot be used (a path under a
 regular file, a read-only directory, no home directory) and directories others could
@@ -35,8 +36,13 @@ TIMEOUT = 300  # s per process; a cold build takes ~10 s
 RUN = """
 import json, sys
 from diffdrive_gym import RobotParams, simulate
+from diffdrive_gym.simulation import codegen
+generated = []  # modules this process wrote (codegen's one writer of generated text)
+write = codegen._module_text
+codegen._module_text = lambda *args: generated.append(args[0]) or write(*args)
 trajectory = simulate((24.0, 20.0), 1.0, params=RobotParams(K2=0.99, d=0.1))
-print(json.dumps({"end": trajectory.states[-1].tolist(), "sympy": "sympy" in sys.modules}))
+print(json.dumps({"end": trajectory.states[-1].tolist(), "sympy": "sympy" in sys.modules,
+                  "built": bool(generated)}))
 """
 
 
@@ -53,7 +59,8 @@ class CacheDir:
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def run(self) -> dict:
-        """Run ``RUN`` to completion; its JSON report (end state, sympy imported?)."""
+        """Run ``RUN`` to completion; its JSON report (end state, sympy imported?, whether
+        this process generated the kernel module)."""
         return finish(self.start())
 
     def kernel_files(self) -> list[Path]:
@@ -106,10 +113,12 @@ def first_build(cache: CacheDir) -> list[dict]:
 
 def test_processes_starting_on_an_empty_cache_build_it_once(first_build, cache,
                                                             expected_end) -> None:
-    """The first to take the lock beside the module derives it (imports sympy) and
-    compiles it; the others wait, then load its module and numba's machine code."""
-    builders = [report for report in first_build if report["sympy"]]
-    assert len(builders) == 1, f"{len(builders)} of 3 processes derived the model"
+    """The first to take the lock beside the module generates and compiles it (from
+    the shipped model source: no sympy); the others wait, then load its module and
+    numba's machine code."""
+    builders = [report for report in first_build if report["built"]]
+    assert len(builders) == 1, f"{len(builders)} of 3 processes generated the module"
+    assert not any(report["sympy"] for report in first_build), "from the shipped source"
     assert all(report["end"] == first_build[0]["end"] for report in first_build)
     np.testing.assert_allclose(first_build[0]["end"], expected_end, rtol=1e-13, atol=1e-13)
     files = cache.kernel_files()
@@ -123,7 +132,7 @@ def test_processes_starting_on_an_empty_cache_build_it_once(first_build, cache,
 
 def test_warm_process_does_not_import_sympy(first_build, cache, expected_end) -> None:
     report = cache.run()
-    assert report["sympy"] is False
+    assert report["sympy"] is False and report["built"] is False
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
 
 
@@ -133,10 +142,10 @@ def test_truncated_generated_file_is_rebuilt(first_build, cache, expected_end) -
     text = path.read_bytes()
     path.write_bytes(text[: len(text) // 2])
     report = cache.run()
-    assert report["sympy"] is True, "the damaged file was detected and regenerated"
+    assert report["built"] is True, "the damaged file was detected and regenerated"
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
     assert is_intact(path)
-    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+    assert cache.run()["built"] is False, "and the repaired cache is warm again"
 
 
 def test_tampered_generated_file_fails_the_checksum(first_build, cache, tmp_path) -> None:
@@ -166,16 +175,16 @@ def test_corrupted_numba_cache_is_rebuilt(first_build, cache, expected_end) -> N
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
     repaired = cache.numba_files()
     assert repaired and all(f.read_bytes()[:17] != b"not a numba index" for f in repaired)
-    assert cache.run()["sympy"] is False, "and the repaired cache is warm again"
+    assert cache.run()["built"] is False, "and the repaired cache is warm again"
 
 
 def test_a_generated_file_others_could_write_is_rebuilt(first_build, cache,
                                                       expected_end) -> None:
-    """A group-writable generated module is imported by no one: it is derived again."""
+    """A group-writable generated module is imported by no one: it is generated again."""
     (path,) = cache.kernel_files()
     path.chmod(0o664)
     report = cache.run()
-    assert report["sympy"] is True
+    assert report["built"] is True
     np.testing.assert_allclose(report["end"], expected_end, rtol=1e-13, atol=1e-13)
     assert cache_module.is_private(path) and is_intact(path)
 
@@ -187,6 +196,10 @@ PROBE = """
 import json, os, sys
 from diffdrive_gym import simulate
 from diffdrive_gym.cache import CacheDirError
+from diffdrive_gym.simulation import codegen
+generated = []  # modules this process wrote (codegen's one writer of generated text)
+write = codegen._module_text
+codegen._module_text = lambda *args: generated.append(args[0]) or write(*args)
 if len(sys.argv) > 1:  # become a user without an account, after the imports (the
     import pwd  # noqa: F401  interpreter's own files may be readable by root alone)
     from diffdrive_gym.cache import distribution_version
@@ -201,6 +214,7 @@ try:
 except CacheDirError as error:
     report = {"error": str(error)}
 report["sympy"] = "sympy" in sys.modules
+report["built"] = bool(generated)
 print(json.dumps(report))
 """
 needs_root = pytest.mark.skipif(os.geteuid() != 0, reason="needs root: another user's files "
@@ -239,12 +253,13 @@ def probe(env_changes: dict[str, str | None], *args: str, preexec_fn=None) -> di
 
 
 def assert_refused(report: dict, *fragments: str) -> None:
-    """Refused with a CacheDirError naming the variable, before sympy was imported."""
+    """Refused with a CacheDirError naming the variable, before anything was generated."""
     assert report["error"] is not None, "the cache location was accepted"
     assert cache_module.CACHE_ENV_VAR in report["error"]
     for fragment in fragments:
         assert fragment.lower() in report["error"].lower(), report["error"]
-    assert report["sympy"] is False, "the model was derived before the location was checked"
+    assert report["built"] is False and report["sympy"] is False, (
+        "a module was generated before the location was checked")
 
 
 def test_a_cache_path_under_a_regular_file_is_refused(tmp_path: Path) -> None:
@@ -280,7 +295,7 @@ def test_a_read_only_warm_cache_is_used(first_build, cache, expected_end,
         path.chmod(path.stat().st_mode & ~0o222)
     report = probe({cache_module.CACHE_ENV_VAR: str(copy)},
                    preexec_fn=without_permission_override)
-    assert report["error"] is None and report["sympy"] is False
+    assert report["error"] is None and report["built"] is False and report["sympy"] is False
 
 
 @needs_root

@@ -229,7 +229,8 @@ def step_batch(states, actions, params, settings, term_settings, geometry, n_sub
         delayed(m_j, action, applied)
         volts[V_1] = applied[ACT_1] * v_max
         volts[V_2] = applied[ACT_2] * v_max
-        scratch[5] = s
+        for m in range(N_STATES):  # element by element: numba compiles an array copy slowly
+            scratch[5, m] = s[m]
         constants(params[j], c)
         for _ in range(n_sub):
             rk4_step(s, volts, c, h, scratch[0], scratch[1], scratch[2], scratch[3],
@@ -238,7 +239,8 @@ def step_batch(states, actions, params, settings, term_settings, geometry, n_sub
         for m in range(N_STATES):
             finite = finite and math.isfinite(s[m])
         if not finite:
-            s[:] = scratch[5]  # keep the last finite state
+            for m in range(N_STATES):  # keep the last finite state
+                s[m] = scratch[5, m]
         measure(s, params[j], settings_j, geometry[j], m_j, quantities[j])
         if finite:
             status[j] = status_robot(s, params[j], settings_j, quantities[j], m_j, action, t_j)

@@ -305,6 +305,49 @@ def check_observation(obs: Any, n_observations: int) -> np.ndarray:
     return array
 
 
+def check_observations(obs: Any, n_observations: int, name: str = "obs"
+                       ) -> tuple[np.ndarray, bool]:
+    """``obs`` as float64 (n, n_observations) and whether it was one observation
+    (n_observations,) rather than a batch (a vector env's, one row per robot);
+    ValueError naming ``name`` for another shape or a non-finite value."""
+    try:
+        array = np.asarray(obs, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.full(n_observations + 1, np.nan)
+    single = array.ndim == 1
+    if (array.shape[-1:] != (n_observations,) or array.ndim not in (1, 2)
+            or not array.size or not np.all(np.isfinite(array))):
+        raise ValueError(f"{name} must be {n_observations} finite numbers or a batch "
+                         f"(n, {n_observations}) of them, got {obs!r}")
+    return (array[None] if single else array), single
+
+
+def measurement_row(measurement: Any, j: int) -> Any:
+    """Row j of a decoded batch (a decoder's measurement dataclass whose fields carry a
+    leading row axis), as one observation's: numbers as floats, (n, k) arrays as (k,),
+    ``values`` by name, a (distances, readings (n, k)) pair as (distances, readings[j]),
+    None kept."""
+    fields = {}
+    for field in dataclasses.fields(measurement):
+        value = getattr(measurement, field.name)
+        if isinstance(value, dict):
+            value = {name: float(v[j]) for name, v in value.items()}
+        elif isinstance(value, tuple):
+            value = (value[0], value[1][j])
+        elif value is not None:
+            value = value[j] if value.ndim > 1 else float(value[j])
+        fields[field.name] = value
+    return type(measurement)(**fields)
+
+
+def column_pairs(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Columns (n,) and (n,) side by side: (n, 2) (``np.stack`` costs more per call)."""
+    out = np.empty((len(first), 2))
+    out[:, 0] = first
+    out[:, 1] = second
+    return out
+
+
 def wheel_rate_per_scale(value: float, params: Mapping[str, float], speed_scale: float,
                          r: float) -> float:
     """Decoder of ``phi' / (scale / r)`` with the term's own ``scale`` (m/s): phi' in rad/s."""

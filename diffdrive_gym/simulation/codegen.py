@@ -30,8 +30,6 @@ debugging a kernel with ordinary tools or checking the compiled one against it.
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import importlib.util
 import inspect
 import shutil
@@ -46,15 +44,23 @@ import numpy as np
 
 from diffdrive_gym import cache
 from diffdrive_gym.simulation.layout import (
-    INPUT_NAMES,
     KERNEL_CONSTANTS,
     N_INPUTS,
     N_PARAMETERS,
     N_STATES,
-    PARAMETER_NAMES,
-    STATE_NAMES,
     check_hub_force,
 )
+from diffdrive_gym.simulation.model_source import (  # noqa: F401 - the printing pipeline
+    ModelCode,
+    PrintedModel,
+    _hoist_constants,
+    _index_name,
+    kernel_source,
+    model_code,
+    model_key,
+    printed_model,
+)
+from diffdrive_gym.simulation.model_source import model_source as derived_source
 
 _HERE = Path(__file__).resolve().parent
 _GENERATOR_SOURCES = (_HERE / "codegen.py", _HERE / "model.py", _HERE / "layout.py")
@@ -74,7 +80,32 @@ def kernel(signature=None):
         return lambda function: function
     if signature is None:
         return njit(cache=True, error_model="numpy", inline="always")
-    return njit(signature, cache=True, error_model="numpy")
+    return lambda function: Entry(function, signature)
+
+
+class Entry:
+    """An entry point, compiled for its signature (or loaded from numba's cache) on its
+    first call rather than on import: a process compiles only the entry points it calls."""
+
+    def __init__(self, function, signature):
+        self.signature = signature
+        self.dispatcher = njit(cache=True, error_model="numpy", nogil=True)(function)
+        self.__name__, self.__doc__ = function.__name__, function.__doc__
+
+    def __call__(self, *args):
+        return self.compiled()(*args)
+
+    def compiled(self):
+        """The numba dispatcher, compiled; later look-ups of the name get it directly."""
+        if not self.dispatcher.signatures:
+            try:
+                self.dispatcher.compile(self.signature)
+            except Exception:  # a damaged numba cache: forget it (codegen's) and compile
+                ON_DAMAGED_CACHE()
+                self.dispatcher.compile(self.signature)
+            self.dispatcher.disable_compile()
+            globals()[self.__name__] = self.dispatcher
+        return self.dispatcher
 
 '''
 _loaded: dict[tuple, ModuleType] = {}
@@ -84,10 +115,13 @@ _lock = threading.Lock()
 def kernel(signature: str | None = None) -> Callable[[Callable], Callable]:
     """Mark a plain-Python function for compilation by :func:`load_kernels`.
 
-    With a numba ``signature`` the function is an entry point, compiled (or loaded from
-    the cache) eagerly when the kernel module is imported; without one it is a helper,
-    inlined into its callers at numba-IR level (twice the speed of a call for ``rhs``
-    and ``rk4_step``). Outside the generated module the function stays plain Python.
+    With a numba ``signature`` the function is an entry point, compiled for exactly that
+    signature (or loaded from numba's cache) on its first call, so a process compiles
+    only the entry points it calls (``gym.make`` never compiles ``simulate``'s); it
+    releases the GIL while it runs (``nogil``: a batch may step blocks of robots in
+    threads). Without one it is a helper, inlined into its callers at numba-IR level
+    (twice the speed of a call for ``rhs`` and ``rk4_step``). Outside the generated
+    module the function stays plain Python.
     """
 
     def mark(function: Callable) -> Callable:
@@ -129,203 +163,13 @@ def constants_block(constants: Mapping[str, int | float]) -> str:
 
 
 def _cache_key(hub_force: str, parts: Sequence[str]) -> str:
-    return cache.content_key([hub_force, *cache.source_of(*_GENERATOR_SOURCES), *parts],
+    return cache.content_key([hub_force, model_key(hub_force),
+                              *cache.source_of(*_GENERATOR_SOURCES), *parts],
                              toolchain=("sympy", "numba"))
 
 
-def _index_name(prefix: str, index: int) -> str:
-    """The layout's named constant for slot ``index`` of the vector with ``prefix``."""
-    return next(name for name, value in KERNEL_CONSTANTS.items()
-                if name.startswith(prefix) and value == index)
-
-
-def _hoist_constants(expr, parameters: frozenset, table: dict):
-    """Replace every parameter-only subexpression of ``expr`` with a symbol from ``table``.
-
-    Sums and products are split into their parameter-only and state-dependent factors,
-    so that e.g. K1*4*w**2*i1 becomes k3*i1 with k3 = 4*K1*w**2 computed once per robot.
-    """
-    import sympy as sp
-
-    def constant(part):
-        if part.is_Number or part in parameters:
-            return part
-        if part not in table:
-            table[part] = sp.Symbol(f"k{len(table)}")
-        return table[part]
-
-    if expr.is_Atom:
-        return expr
-    if expr.free_symbols <= parameters:
-        return constant(expr)
-    if isinstance(expr, (sp.Add, sp.Mul)):
-        fixed = [a for a in expr.args if a.free_symbols <= parameters]
-        varying = [_hoist_constants(a, parameters, table) for a in expr.args
-                   if not a.free_symbols <= parameters]
-        if fixed:
-            varying.insert(0, constant(expr.func(*fixed)))
-        return expr.func(*varying, evaluate=False)
-    return expr.func(*[_hoist_constants(a, parameters, table) for a in expr.args])
-
-
-@dataclasses.dataclass(frozen=True)
-class ModelCode:
-    """The model's right-hand side prepared once for every printer (numba, C, JavaScript).
-
-    Every parameter-only subexpression is hoisted into a per-robot constants vector ``c``
-    (``_hoist_constants``); the hoisted expressions and the state-dependent rest are
-    each common-subexpression eliminated (``sympy.cse``). A printer writes two functions:
-
-    - constants(p, c): the parameters (``layout.PARAMETER_NAMES``), then
-      ``constant_subs`` (a<n> = ...), then c[k] = ``constant_values[k]`` for the hoisted
-      symbols ``hoisted[k]`` (k<n>), then c[len(hoisted) + k] = ``passed[k]``;
-    - rhs(s, v, c, out): the states and inputs, the ``constant_symbols`` from c, then
-      ``subs`` (e<n> = ...), then out[k] = ``derivatives[k]`` in state order.
-
-    Attributes:
-        states, inputs, parameters: the model's symbols in layout order.
-        constant_subs, constant_values, hoisted, passed, subs, derivatives: as above.
-    """
-
-    states: tuple
-    inputs: tuple
-    parameters: tuple
-    constant_subs: tuple
-    constant_values: tuple
-    hoisted: tuple
-    passed: tuple
-    subs: tuple
-    derivatives: tuple
-
-    @property
-    def constant_symbols(self) -> tuple:
-        """The symbols held in c, in order: the hoisted ones, then the passed parameters."""
-        return (*self.hoisted, *self.passed)
-
-    @property
-    def n_constants(self) -> int:
-        """Length of the constants vector c."""
-        return len(self.constant_symbols)
-
-    @property
-    def rhs_symbols(self) -> set:
-        """The symbols the state-dependent part reads."""
-        return set().union(*(e.free_symbols for e in [*self.derivatives,
-                                                      *(e for _, e in self.subs)]))
-
-    @property
-    def constants_symbols(self) -> set:
-        """The parameter symbols the constants part reads."""
-        return set().union(*(e.free_symbols for e in [*self.constant_values,
-                                                      *(e for _, e in self.constant_subs)]),
-                           set(self.passed))
-
-
-@functools.lru_cache(maxsize=4)
-def model_code(hub_force: str) -> ModelCode:
-    """Hoist and cse the model's right-hand side for ``hub_force`` (imports sympy): the one
-    sympy -> code pipeline behind the numba kernels, the C header and the JavaScript."""
-    import sympy as sp
-
-    from diffdrive_gym.simulation.model import derive
-
-    model = derive(check_hub_force(hub_force))
-    parameters = frozenset(model.parameters)
-    table: dict = {}
-    hoisted = [_hoist_constants(e, parameters, table) for e in model.rhs]
-    const_subs, const_exprs = sp.cse(list(table), symbols=sp.numbered_symbols("a"))
-    subs, reduced = sp.cse(hoisted, symbols=sp.numbered_symbols("e"))
-    # Parameters that the state-dependent part uses as they are ride along in c.
-    used = set().union(*(e.free_symbols for e in [*reduced, *(e for _, e in subs)]))
-    passed = sorted(used & parameters, key=model.parameters.index)
-    return ModelCode(tuple(model.states), tuple(model.inputs), tuple(model.parameters),
-                     tuple(const_subs), tuple(const_exprs), tuple(table.values()),
-                     tuple(passed), tuple(subs), tuple(reduced))
-
-
-@dataclasses.dataclass(frozen=True)
-class PrintedModel:
-    """:class:`ModelCode` printed by one sympy printer: what every target's two functions
-    hold, leaving only the syntax (declarations, array names) to the target.
-
-    Attributes:
-        parameters: (name, index in p) the constants function reads.
-        constant_subs: (a<n>, printed expression).
-        constants: (index in c, printed value, what it holds: "k<n>" or the parameter).
-        states, inputs: (name, index in s / v) the rhs reads.
-        loaded: (symbol, index in c) the rhs reads from c.
-        subs: (e<n>, printed expression).
-        derivatives: (state index, printed expression), in state order.
-        n_hoisted, n_constants: hoisted symbols, length of c.
-    """
-
-    parameters: tuple[tuple[str, int], ...]
-    constant_subs: tuple[tuple[str, str], ...]
-    constants: tuple[tuple[int, str, str], ...]
-    states: tuple[tuple[str, int], ...]
-    inputs: tuple[tuple[str, int], ...]
-    loaded: tuple[tuple[str, int], ...]
-    subs: tuple[tuple[str, str], ...]
-    derivatives: tuple[tuple[int, str], ...]
-    n_hoisted: int
-    n_constants: int
-
-
-def printed_model(hub_force: str, printer, only_used: bool) -> PrintedModel:
-    """The model for ``hub_force`` printed by ``printer`` (a sympy code printer); with
-    ``only_used``, the inputs each function does not read are left out."""
-    code = model_code(hub_force)
-    rhs_used, constants_used = code.rhs_symbols, code.constants_symbols
-
-    def keep(symbol, used: set) -> bool:
-        return not only_used or symbol in used
-
-    n_hoisted = len(code.hoisted)
-    return PrintedModel(
-        parameters=tuple((name, k) for k, (name, symbol) in enumerate(
-            zip(PARAMETER_NAMES, code.parameters, strict=True)) if keep(symbol, constants_used)),
-        constant_subs=tuple((str(a), printer.doprint(e)) for a, e in code.constant_subs),
-        constants=(*((k, printer.doprint(e), str(symbol)) for k, (e, symbol) in enumerate(
-            zip(code.constant_values, code.hoisted, strict=True))),
-            *((n_hoisted + k, str(symbol), f"{symbol} as it is")
-              for k, symbol in enumerate(code.passed))),
-        states=tuple((name, k) for k, (name, symbol) in enumerate(
-            zip(STATE_NAMES, code.states, strict=True)) if keep(symbol, rhs_used)),
-        inputs=tuple((name, k) for k, (name, symbol) in enumerate(
-            zip(INPUT_NAMES, code.inputs, strict=True)) if keep(symbol, rhs_used)),
-        loaded=tuple((str(symbol), k) for k, symbol in enumerate(code.constant_symbols)
-                     if keep(symbol, rhs_used)),
-        subs=tuple((str(e_k), printer.doprint(e)) for e_k, e in code.subs),
-        derivatives=tuple((k, printer.doprint(e)) for k, e in enumerate(code.derivatives)),
-        n_hoisted=n_hoisted, n_constants=code.n_constants)
-
-
-def kernel_source(hub_force: str) -> tuple[str, int]:
-    """Python source of ``constants(p, c)`` and ``rhs(s, v, c, out)``, and len(c).
-
-    ``constants`` evaluates every parameter-only subexpression of the model once per
-    robot; ``rhs`` evaluates the rest (common-subexpression eliminated) at each call.
-    Shapes: p (11,) parameters, c (n_constants,), s (9,) state, v (2,) volts,
-    out (9,) written with the state derivative.
-    """
-    from sympy.printing.pycode import PythonCodePrinter
-
-    m = printed_model(hub_force, PythonCodePrinter({"fully_qualified_modules": True}), False)
-    lines = ["@kernel()", "def constants(p, c):"]
-    lines += [f"    {name} = p[{_index_name('P_', k)}]" for name, k in m.parameters]
-    lines += [f"    {symbol} = {text}" for symbol, text in m.constant_subs]
-    lines += [f"    c[{k}] = {text}" for k, text, _ in m.constants]
-    lines += ["", "", "@kernel()", "def rhs(s, v, c, out):"]
-    lines += [f"    {name} = s[{_index_name('S_', k)}]" for name, k in m.states]
-    lines += [f"    {name} = v[{_index_name('V_', k)}]" for name, k in m.inputs]
-    lines += [f"    {symbol} = c[{k}]" for symbol, k in m.loaded]
-    lines += [f"    {symbol} = {text}" for symbol, text in m.subs]
-    lines += [f"    out[{_index_name('S_', k)}] = {text}" for k, text in m.derivatives]
-    return "\n".join(lines) + "\n", m.n_constants
-
-
 def _module_text(hub_force: str, constants: str, sources: Sequence[str]) -> str:
-    model_source, n_constants = kernel_source(hub_force)
+    model_source, n_constants = derived_source(hub_force)
     header = _HEADER.format(hub_force=hub_force) + constants + (
         f"N_CONSTANTS = {n_constants}  # length of the constants(p, c) vector\n"
     )
@@ -358,6 +202,7 @@ def _keep_numba_cache_private(path: Path) -> None:
 def _import(path: Path, module_name: str) -> ModuleType:
     spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)
+    module.ON_DAMAGED_CACHE = lambda: _purge_numba_cache(path)  # for the entry points
     sys.modules[module_name] = module  # numba's cache re-imports by name
     try:
         spec.loader.exec_module(module)

@@ -3,8 +3,9 @@
 An agent is given the env's own observation: the goal env's Dict (``observation``,
 ``achieved_goal``, ``desired_goal``) or the flat id's Box, one observation or a vector
 env's batch of them (a Dict of (n, k) arrays, as Gymnasium's ``batch_space`` gives, or
-(n, n_obs)). Both decode to the same measurement, the goal in the robot's frame, so an
-agent that reads a :class:`GoalMeasurement` runs on either id unchanged.
+(n, n_obs)), decoded by the same code. Both decode to the same measurement, the goal in
+the robot's frame, so an agent that reads a :class:`GoalMeasurement` runs on either id
+unchanged.
 """
 
 from __future__ import annotations
@@ -15,7 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm
+from diffdrive_gym.engine.terms import (
+    ObservationTerm,
+    check_observations,
+    column_pairs,
+    measurement_row,
+)
 from diffdrive_gym.tasks.parking.quantities import GOAL_SIZE, POSITION_SCALE, SPEED_SCALE
 
 GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
@@ -41,37 +47,31 @@ class GoalMeasurement:
         values: every component of ``observation`` decoded, by name.
     """
 
-    goal_forward: Any
-    goal_left: Any
-    goal_heading: Any
-    speed: Any
-    yaw_rate: Any
+    goal_forward: float
+    goal_left: float
+    goal_heading: float
+    speed: float
+    yaw_rate: float
     wheel_rates: np.ndarray
     currents: np.ndarray
     previous_action: np.ndarray
     pose: np.ndarray | None
     goal: np.ndarray | None
-    values: dict[str, Any]
+    values: dict[str, float]
 
-
-def _rows(name: str, value: Any, size: int) -> tuple[np.ndarray, bool]:
-    """``value`` as float64 (n, size) and whether it was one vector (size,); ValueError
-    naming ``name`` for another shape or a non-finite value."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        array = np.full(size + 1, np.nan)
-    if (array.ndim not in (1, 2) or array.shape[-1:] != (size,) or not array.size
-            or not np.all(np.isfinite(array))):
-        raise ValueError(f"{name} must be {size} finite numbers or a batch (n, {size}) of "
-                         f"them, got {value!r}")
-    return (array[None] if array.ndim == 1 else array), array.ndim == 1
+    def row(self, j: int) -> GoalMeasurement:
+        """Row j of a batch's measurement, as one observation's (floats, arrays)."""
+        return measurement_row(self, j)
 
 
 def _poses(vectors: np.ndarray) -> np.ndarray:
-    """(n, 3) poses (x m, y m, theta rad) of goal vectors (n, 6)."""
-    return np.stack([vectors[:, 0] * POSITION_SCALE, vectors[:, 1] * POSITION_SCALE,
-                     np.arctan2(vectors[:, 3], vectors[:, 2])], axis=1)
+    """(n, 3) x m, y m, theta rad of goal vectors (n, GOAL_SIZE): x, y scaled, cos, sin."""
+    out = np.empty((len(vectors), 3))
+    out[:, 0] = vectors[:, 0] * POSITION_SCALE
+    out[:, 1] = vectors[:, 1] * POSITION_SCALE
+    out[:, 2] = np.arctan2(vectors[:, 3], vectors[:, 2])
+    return out
+
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,42 +90,64 @@ class GoalDecoder:
     wheel_radius: float
     flat: bool
 
+    @property
+    def n_own(self) -> int:
+        """Components of the robot's own observation (the goal's come after them)."""
+        return len(self.terms) - (4 if self.flat else 2 * GOAL_SIZE)
+
     def __call__(self, obs: Any) -> GoalMeasurement:
-        terms, flat, wheel_radius = self.terms, self.flat, self.wheel_radius
-        n_own = len(terms) - (4 if flat else 2 * GOAL_SIZE)
-        if flat:
-            rows, single = _rows("obs", obs, len(terms))
-            own, pose, goal = rows[:, :n_own], None, None
-            forward = rows[:, n_own] * POSITION_SCALE
-            left = rows[:, n_own + 1] * POSITION_SCALE
-            goal_heading = np.arctan2(rows[:, n_own + 3], rows[:, n_own + 2])
+        """One observation decoded, or a batch (each array (n, ...)) with a leading row
+        axis on every field; ValueError for another shape or a non-finite value."""
+        rows, single = self.batch(obs)
+        measurement = self.rows(rows)
+        return measurement.row(0) if single else measurement
+
+    def batch(self, obs: Any) -> tuple[Any, bool]:
+        """``obs`` checked, each array as float64 with a row axis ((n, k); a Dict stays a
+        dict), and whether it was one observation."""
+        if self.flat:
+            return check_observations(obs, len(self.terms))
+        if not isinstance(obs, Mapping) or not set(GOAL_KEYS) <= set(obs):
+            raise ValueError("obs must be the goal env's Dict observation (observation, "
+                             f"achieved_goal, desired_goal), got {obs!r}")
+        sizes = {"observation": self.n_own, "achieved_goal": GOAL_SIZE,
+                 "desired_goal": GOAL_SIZE}
+        checked = {key: check_observations(obs[key], size, f"obs[{key!r}]")
+                   for key, size in sizes.items()}
+        singles = {single for _, single in checked.values()}
+        counts = [len(rows) for rows, _ in checked.values()]
+        if len(singles) != 1 or len(set(counts)) != 1:
+            raise ValueError(f"obs's parts hold {counts[0]}, {counts[1]} and {counts[2]} rows: "
+                             "a batch has as many of each")
+        return {key: rows for key, (rows, _) in checked.items()}, singles.pop()
+
+    def rows(self, obs: Any) -> GoalMeasurement:
+        """A checked batch (:meth:`batch`) decoded: every field with a row axis."""
+        n_own = self.n_own
+        if self.flat:
+            own, pose, goal = obs[:, :n_own], None, None
+            forward, left = obs[:, n_own] * POSITION_SCALE, obs[:, n_own + 1] * POSITION_SCALE
+            goal_heading = np.arctan2(obs[:, n_own + 3], obs[:, n_own + 2])
         else:
-            if not isinstance(obs, Mapping) or not set(GOAL_KEYS) <= set(obs):
-                raise ValueError("obs must be the goal env's Dict observation (observation, "
-                                 f"achieved_goal, desired_goal), got {obs!r}")
-            own, single = _rows("obs['observation']", obs["observation"], n_own)
-            achieved, _ = _rows("obs['achieved_goal']", obs["achieved_goal"], GOAL_SIZE)
-            desired, _ = _rows("obs['desired_goal']", obs["desired_goal"], GOAL_SIZE)
-            if not len(own) == len(achieved) == len(desired):
-                raise ValueError(f"obs's parts hold {len(own)}, {len(achieved)} and "
-                                 f"{len(desired)} rows: a batch has as many of each")
-            pose, goal = _poses(achieved), _poses(desired)
+            own = obs["observation"]
+            pose, goal = _poses(obs["achieved_goal"]), _poses(obs["desired_goal"])
             dx, dy = goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1]
             c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
             forward, left = c * dx + s * dy, -s * dx + c * dy
             turn = goal[:, 2] - pose[:, 2]
             goal_heading = np.arctan2(np.sin(turn), np.cos(turn))
-        values = {term.name: term.decode(own[:, k], term.params, SPEED_SCALE, wheel_radius)
-                  for k, term in enumerate(terms[:n_own]) if term.decode is not None}
-        m = GoalMeasurement(
+        values = {}
+        for k, term in enumerate(self.terms[:n_own]):
+            if term.decode is not None:
+                values[term.name] = term.decode(own[:, k], term.params, SPEED_SCALE,
+                                                self.wheel_radius)
+        return GoalMeasurement(
             goal_forward=forward, goal_left=left, goal_heading=goal_heading,
             speed=values["speed"], yaw_rate=values["yaw_rate"],
-            wheel_rates=np.stack([values["wheel_rate_1"], values["wheel_rate_2"]], axis=1),
-            currents=np.stack([values["current_1"], values["current_2"]], axis=1),
-            previous_action=np.stack([values["previous_action_1"],
-                                      values["previous_action_2"]], axis=1),
+            wheel_rates=column_pairs(values["wheel_rate_1"], values["wheel_rate_2"]),
+            currents=column_pairs(values["current_1"], values["current_2"]),
+            previous_action=column_pairs(values["previous_action_1"], values["previous_action_2"]),
             pose=pose, goal=goal, values=values)
-        return first_row(m) if single else m
 
 
 def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bool
@@ -134,17 +156,3 @@ def goal_decoder(terms: Sequence[ObservationTerm], wheel_radius: float, flat: bo
     ``observation``, ``achieved_goal``, ``desired_goal`` (``flat`` False), or the flat
     array (``terms``: the observation terms, the goal ones last)."""
     return GoalDecoder(tuple(terms), float(wheel_radius), bool(flat))
-
-
-def first_row(m: GoalMeasurement) -> GoalMeasurement:
-    """The measurement of a batch's first row, as one observation's (floats, (2,), (3,))."""
-    fields = {}
-    for field in dataclasses.fields(GoalMeasurement):
-        value = getattr(m, field.name)
-        if field.name == "values":
-            fields["values"] = {name: float(v[0]) for name, v in value.items()}
-        elif value is None or np.ndim(value) > 1:
-            fields[field.name] = None if value is None else value[0]
-        else:
-            fields[field.name] = float(value[0])
-    return GoalMeasurement(**fields)

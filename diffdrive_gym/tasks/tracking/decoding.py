@@ -1,20 +1,27 @@
 """How agents read a tracking task's observation: :class:`TrackingMeasurement`, decoded
-term by term (each observation term's ``decode``)."""
+term by term (each observation term's ``decode``), for one observation or a batch (one
+row per robot of a vector env) by the same code."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from diffdrive_gym.engine.terms import ObservationTerm, check_observation
+from diffdrive_gym.engine.terms import (
+    ObservationTerm,
+    check_observations,
+    column_pairs,
+    measurement_row,
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class TrackingMeasurement:
-    """A tracking task's observation decoded into SI units.
+    """A tracking task's observation decoded into SI units: each field as listed for one
+    observation; for a batch (n, n_obs) each gains a leading row axis ((n,), (n, 2); the
+    preview's curvatures (n, k)).
 
     Attributes:
         cross_track_error: m, left of the reference > 0.
@@ -41,6 +48,11 @@ class TrackingMeasurement:
     values: dict[str, float]
     curvature_preview: tuple[np.ndarray, np.ndarray] | None = None
 
+    def row(self, j: int) -> TrackingMeasurement:
+        """Row j of a batch's measurement, as one observation's (floats, (2,) arrays)."""
+        return measurement_row(self, j)
+
+
 
 @dataclasses.dataclass(frozen=True)
 class TrackingDecoder:
@@ -65,29 +77,38 @@ class TrackingDecoder:
         object.__setattr__(self, "index", {term.name: k for k, term in enumerate(self.terms)})
 
     def __call__(self, obs: np.ndarray) -> TrackingMeasurement:
-        terms = self.terms
-        o = check_observation(obs, len(terms))
+        """One observation (n_obs,) decoded, or a batch (n, n_obs) with a leading row
+        axis on every field; ValueError for another shape or a non-finite value."""
+        rows, single = self.batch(obs)
+        measurement = self.rows(rows)
+        return measurement.row(0) if single else measurement
+
+    def batch(self, obs: np.ndarray) -> tuple[np.ndarray, bool]:
+        """``obs`` checked, as float64 (n, n_obs), and whether it was one observation."""
+        return check_observations(obs, len(self.terms))
+
+    def rows(self, o: np.ndarray) -> TrackingMeasurement:
+        """A checked batch, float64 (n, n_obs), decoded: every field with a row axis."""
         values = {}
-        for k, term in enumerate(terms):
+        for k, term in enumerate(self.terms):
             if term.decode is not None:
-                values[term.name] = term.decode(o[k], term.params, self.v_ref,
+                values[term.name] = term.decode(o[:, k], term.params, self.v_ref,
                                                 self.wheel_radius)
         index = self.index
         present = [(name, ahead) for name, ahead in self.preview if name in index]
         curvatures = None
         if present:
-            distances, readings = zip(*((d, values[name]) for name, d in present), strict=True)
-            curvatures = (np.array(distances), np.array(readings))
+            curvatures = (np.array([ahead for _, ahead in present]),
+                          np.stack([values[name] for name, _ in present], axis=-1))
         return TrackingMeasurement(
             cross_track_error=values["cross_track_error"],
-            heading_error=math.atan2(o[index["sin_heading_error"]],
-                                     o[index["cos_heading_error"]]),
+            heading_error=np.arctan2(o[:, index["sin_heading_error"]],
+                                     o[:, index["cos_heading_error"]]),
             speed=values["speed_error"],
             yaw_rate=values["yaw_rate"],
-            wheel_rates=np.array([values["wheel_rate_1"], values["wheel_rate_2"]]),
-            currents=np.array([values["current_1"], values["current_2"]]),
-            previous_action=np.array([values["previous_action_1"],
-                                      values["previous_action_2"]]),
+            wheel_rates=column_pairs(values["wheel_rate_1"], values["wheel_rate_2"]),
+            currents=column_pairs(values["current_1"], values["current_2"]),
+            previous_action=column_pairs(values["previous_action_1"], values["previous_action_2"]),
             cross_track_integral=values["cross_track_integral"],
             values=values,
             curvature_preview=curvatures,
