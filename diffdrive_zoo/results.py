@@ -6,7 +6,8 @@
 
 Each result is one program run in this process with its own arguments (``RESULTS``):
 ``line`` (``evaluate``, the line evaluation set), ``robustness`` (the seven conditions),
-``path`` (the path evaluation set) and ``post`` (``reproduce-post``, the post's figures).
+``path`` (the path evaluation set and its shape check), ``parking`` (the goal set of
+the parking task) and ``post`` (``reproduce-post``, the post's figures).
 Its files (tables as Markdown and JSON, plots) go to ``OUT/<name>/`` with ``stamp.json``
 and ``stamp.md``: the exact command, the revision (``git rev-parse HEAD``, and whether the
 package's code had local changes), the date, the wall time, the package versions and the machine
@@ -42,6 +43,7 @@ RESULTS: dict[str, tuple[str, list[str]]] = {
     "line": ("evaluate", ["--task", "line"]),
     "robustness": ("robustness", ["--gif"]),
     "path": ("evaluate", ["--task", "path"]),
+    "parking": ("evaluate", ["--task", "parking"]),
     "post": ("reproduce-post", []),
 }
 """Result name -> (``diffdrive-zoo`` program, its arguments besides ``--out``)."""
