@@ -215,10 +215,11 @@ def _import(path: Path, module_name: str) -> ModuleType:
 def _module_path(hub_force: str, functions: Sequence[Callable | str],
                  constants: Mapping[str, int | float]) -> tuple[Path, str, list[str], str]:
     hub_force = check_hub_force(hub_force)
+    directory = cache.cache_dir()  # an unusable location is said first, before any reading
     sources = kernel_sources(functions)
     block = constants_block(constants)
     key = _cache_key(hub_force, [block, *sources])
-    return (cache.cache_dir() / f"kernels_{hub_force}_{key}.py",
+    return (directory / f"kernels_{hub_force}_{key}.py",
             f"diffdrive_gym_kernels_{hub_force}_{key}", sources, block)
 
 
