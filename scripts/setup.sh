@@ -7,6 +7,8 @@
 # (--no-compile), and the modules the programs and the tests import are compiled once by
 # importing them (Python writes their bytecode as it goes, even where
 # PYTHONDONTWRITEBYTECODE is set for the rest of the job, as pip's compile would have).
+# torch._dynamo is among them: torch's optimisers import it when SB3 builds or loads a
+# model (2.7 s of compiling in each such process without its bytecode, 1.2 s with it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -21,7 +23,7 @@ compile_imports() {  # import the modules named: Python writes their bytecode
     MPLBACKEND=Agg PYGAME_HIDE_SUPPORT_PROMPT=1 env -u PYTHONDONTWRITEBYTECODE \
         python -c "import importlib, sys; [importlib.import_module(m) for m in sys.argv[1:]]" "$@"
 }
-compile_imports agents.ppo agents.residual_wrapper diffdrive_zoo.train_ppo \
+compile_imports agents.ppo agents.residual_wrapper diffdrive_zoo.train_ppo torch._dynamo \
     torch.utils.tensorboard onnx onnxruntime &  # two processes: both cores
 compile_imports agents.export diffdrive_gym.render diffdrive_gym.simulation.model \
     diffdrive_zoo.evaluate diffdrive_zoo.post_method diffdrive_zoo.reproduce_post \

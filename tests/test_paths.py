@@ -311,6 +311,75 @@ def test_s_bend_is_two_mirrored_bends_at_its_radius():
         P.s_bend_waypoints(radius=0.0)
 
 
+def numpy_integrate_curvature(knots_s, knots_k, heading0, n_segments, ds):
+    """An independent reference for ``integrate_curvature``, vectorised with numpy (the
+    module's implementation before the compiled one): interp for the curvature, the
+    trapezoid integrals at the knots plus the piece's quadratic for the heading, cumsum of
+    the arc chords for the position."""
+    knots_s = np.asarray(knots_s, dtype=np.float64)
+    knots_k = np.asarray(knots_k, dtype=np.float64)
+    s = np.arange(n_segments + 1) * ds
+    curvature = np.interp(s, knots_s, knots_k)
+    widths = np.diff(knots_s)
+    at_knots = np.concatenate([[0.0], np.cumsum(0.5 * widths * (knots_k[1:] + knots_k[:-1]))])
+    piece = np.clip(np.searchsorted(knots_s, s, side="right") - 1, 0, len(knots_s) - 2)
+    into = s - knots_s[piece]
+    slope = np.divide(knots_k[piece + 1] - knots_k[piece], widths[piece],
+                      out=np.zeros_like(into), where=widths[piece] > 0)
+    heading = heading0 + at_knots[piece] + knots_k[piece] * into + 0.5 * slope * into**2
+    turn = np.diff(heading)
+    chord = ds * np.sinc(turn / (2.0 * np.pi))
+    middle = heading[:-1] + 0.5 * turn
+    x = np.concatenate([[0.0], np.cumsum(chord * np.cos(middle))])
+    y = np.concatenate([[0.0], np.cumsum(chord * np.sin(middle))])
+    return x, y, heading, curvature
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_integration_equals_the_numpy_reference_and_plain_python(seed):
+    """Random knots with repeated ones (zero-width pieces), samples past the last knot and
+    a nonzero initial heading: the compiled kernel equals the numpy reference to rounding,
+    and the same source run as plain Python."""
+    rng = np.random.default_rng(seed)
+    widths = rng.uniform(0.0, 4.0, 12) * (rng.random(12) > 0.3)
+    knots_s = np.concatenate([[0.0], np.cumsum(widths)])
+    knots_k = rng.uniform(-0.5, 0.5, knots_s.size) * (rng.random(knots_s.size) > 0.2)
+    ds, heading0 = 0.1, float(rng.uniform(-3.0, 3.0))
+    n_segments = math.ceil(knots_s[-1] / ds) + 7
+    compiled = P._integrate_curvature(knots_s, knots_k, heading0, n_segments, ds)
+    reference = numpy_integrate_curvature(knots_s, knots_k, heading0, n_segments, ds)
+    plain = np.empty((4, n_segments + 1))
+    P.integrate_curvature(knots_s, knots_k, heading0, ds, plain)  # the plain-Python source
+    for got, want, again in zip(compiled, reference, plain, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(got, again, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_resets_row_is_the_packed_random_path(seed):
+    """random_path_row (the env's reset) is pack(random_path(...)) bit for bit, and leaves
+    the generator where random_path leaves it."""
+    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+    row = P.random_path_row(a, 80.0, 0.3, 0.1, P.capacity_for(120.0, 0.1))
+    packed = P.pack(P.random_path(b, 80.0, 0.3, 0.1), P.capacity_for(120.0, 0.1))
+    assert np.array_equal(row, packed)
+    assert a.random() == b.random()
+    with pytest.raises(ValueError, match="capacity must be >= the path's 801 samples"):
+        P.random_path_row(a, 80.0, 0.3, 0.1, 800)
+
+
+def test_constant_curvature_integrates_to_the_circle():
+    """k = 1 / r from s = 0: the samples lie on the circle through the origin, centre (0, r),
+    heading s / r, to rounding."""
+    radius, ds = 4.0, 0.1
+    x, y, heading, curvature = P._integrate_curvature([0.0, 100.0], [0.25, 0.25], 0.0, 600, ds)
+    s = np.arange(601) * ds
+    np.testing.assert_allclose(heading, s / radius, atol=1e-12)
+    np.testing.assert_allclose(x, radius * np.sin(s / radius), atol=1e-10)
+    np.testing.assert_allclose(y, radius * (1.0 - np.cos(s / radius)), atol=1e-10)
+    assert np.all(curvature == 0.25)
+
+
 def test_random_path_is_reproducible_and_consistent():
     a = P.random_path(np.random.default_rng(5), 100.0)
     b = P.random_path(np.random.default_rng(5), 100.0)

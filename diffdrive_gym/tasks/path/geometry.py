@@ -20,7 +20,9 @@ Construction
   :func:`extend_path`) appends along the end tangent keeps the curvature continuous.
 - :func:`random_path`: a curvature-continuous curve from an RNG: straights and arcs joined
   by clothoid ramps (piecewise-linear curvature, ``|k| <= max_curvature``), starting at the
-  origin heading +x, heading and position by integration.
+  origin heading +x, heading and position by integration (the compiled
+  :func:`integrate_curvature`); :func:`random_path_row` packs the same path straight into
+  a row, without the SampledPath between (the env's reset).
 - :func:`circle_waypoints`, :func:`figure_eight_waypoints`, :func:`sine_lane_waypoints`,
   :func:`s_bend_waypoints`: common shapes as waypoints (curvature of the defaults <= 0.29
   1/m).
@@ -70,11 +72,14 @@ Kernels use only ``math``, other kernels and the integer constants in
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from types import ModuleType
 
 import numpy as np
 
-from diffdrive_gym.simulation.codegen import kernel
+from diffdrive_gym.simulation.codegen import kernel, load_kernels
+from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
 from diffdrive_gym.validation import is_real, positive_number
 
 # Header of the packed row.
@@ -356,11 +361,17 @@ def extend_path(path: SampledPath, min_length: float) -> SampledPath:
     )
 
 
+RANDOM_MAX_SHARPNESS = 0.1  # 1/m^2, the clothoid ramps' rate of curvature change
+RANDOM_STRAIGHT_LENGTH = (0.0, 6.0)  # m, the straights' length range
+RANDOM_ARC_LENGTH = (1.0, 8.0)  # m, the arcs' length range
+RANDOM_MIN_CURVATURE_FRACTION = 0.3  # the gentlest arc's |k| / max_curvature
+
+
 def random_path(rng: np.random.Generator, length: float, max_curvature: float = 0.3,
-                ds: float = DEFAULT_DS, max_sharpness: float = 0.1,
-                straight_length: tuple[float, float] = (0.0, 6.0),
-                arc_length: tuple[float, float] = (1.0, 8.0),
-                min_curvature_fraction: float = 0.3) -> SampledPath:
+                ds: float = DEFAULT_DS, max_sharpness: float = RANDOM_MAX_SHARPNESS,
+                straight_length: tuple[float, float] = RANDOM_STRAIGHT_LENGTH,
+                arc_length: tuple[float, float] = RANDOM_ARC_LENGTH,
+                min_curvature_fraction: float = RANDOM_MIN_CURVATURE_FRACTION) -> SampledPath:
     """A random curvature-continuous path from ``rng``, starting at the origin heading +x.
 
     The curvature profile k(s) is piecewise linear: a straight of length
@@ -383,6 +394,39 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
     if not (is_real(min_curvature_fraction) and 0.0 <= min_curvature_fraction <= 1.0):
         raise ValueError(f"min_curvature_fraction must be in [0, 1], got "
                          f"{min_curvature_fraction!r}")
+    knots_s, knots_k = _random_knots(rng, length, max_curvature, max_sharpness,
+                                     straight_length, arc_length, min_curvature_fraction)
+    n_segments = math.ceil(length / ds - 1e-9)
+    x, y, heading, curvature = _integrate_curvature(knots_s, knots_k, 0.0, n_segments, ds)
+    s = np.arange(n_segments + 1) * ds
+    return SampledPath.built(x, y, heading, curvature, s, ds, n_segments * ds)
+
+
+def random_path_row(rng: np.random.Generator, length: float, max_curvature: float,
+                    ds: float, capacity: int) -> np.ndarray:
+    """``pack(random_path(rng, length, max_curvature, ds), capacity)``, bit for bit, with
+    the defaults' shape ranges and without the SampledPath between: one env reset. The
+    arguments are the task's settings, checked when it was made."""
+    knots_s, knots_k = _random_knots(rng, length, max_curvature, RANDOM_MAX_SHARPNESS,
+                                     RANDOM_STRAIGHT_LENGTH, RANDOM_ARC_LENGTH,
+                                     RANDOM_MIN_CURVATURE_FRACTION)
+    n = math.ceil(length / ds - 1e-9) + 1
+    if n > capacity:
+        raise ValueError(f"capacity must be >= the path's {n} samples, got {capacity}")
+    row = np.zeros(row_length(capacity))
+    _write_header(row, n, ds, False, (n - 1) * ds, 0.0, DEFAULT_WINDOW_AHEAD,
+                  DEFAULT_WINDOW_BEHIND, capacity)
+    blocks = row[PATH_HEADER:].reshape(PATH_N_BLOCKS, capacity)[:, :n]  # x, y, heading, k
+    _construction_kernels().integrate_curvature(
+        np.array(knots_s), np.array(knots_k), 0.0, float(ds), blocks)
+    return row
+
+
+def _random_knots(rng: np.random.Generator, length: float, max_curvature: float,
+                  max_sharpness: float, straight_length: tuple[float, float],
+                  arc_length: tuple[float, float], min_curvature_fraction: float
+                  ) -> tuple[list[float], list[float]]:
+    """The knots (s m, k 1/m) of :func:`random_path`'s piecewise-linear curvature."""
     def uniform(lo: float, hi: float) -> float:
         # rng.uniform(lo, hi) bit for bit (lo + (hi - lo) * next double), 3x faster
         return lo + (hi - lo) * rng.random()
@@ -396,36 +440,80 @@ def random_path(rng: np.random.Generator, length: float, max_curvature: float = 
         arc = uniform(*arc_length)
         knots_s += [s, s + ramp, s + ramp + arc, s + 2.0 * ramp + arc]
         knots_k += [0.0, k, k, 0.0]
-    n_segments = math.ceil(length / ds - 1e-9)
-    x, y, heading, curvature = _integrate_curvature(knots_s, knots_k, 0.0, n_segments, ds)
-    s = np.arange(n_segments + 1) * ds
-    return SampledPath.built(x, y, heading, curvature, s, ds, n_segments * ds)
+    return knots_s, knots_k
 
 
 def _integrate_curvature(knots_s, knots_k, heading0: float, n_segments: int, ds: float):
     """Samples (x, y, heading, curvature), each (n_segments + 1,), of the curve from the
     origin with initial heading ``heading0`` (rad) whose curvature is the piecewise-linear
-    interpolant of (knots_s m, knots_k 1/m). The heading is its exact integral (piecewise
-    quadratic); each step between samples is the chord of the circular arc with the
-    step's heading change, exact for constant curvature (within O(ds^3 dk/ds) at the
-    clothoid ramps)."""
-    knots_s = np.asarray(knots_s, dtype=np.float64)
-    knots_k = np.asarray(knots_k, dtype=np.float64)
-    s = np.arange(n_segments + 1) * ds
-    curvature = np.interp(s, knots_s, knots_k)
-    widths = np.diff(knots_s)
-    at_knots = np.concatenate([[0.0], np.cumsum(0.5 * widths * (knots_k[1:] + knots_k[:-1]))])
-    piece = np.clip(np.searchsorted(knots_s, s, side="right") - 1, 0, len(knots_s) - 2)
-    into = s - knots_s[piece]
-    slope = np.divide(knots_k[piece + 1] - knots_k[piece], widths[piece],
-                      out=np.zeros_like(into), where=widths[piece] > 0)
-    heading = heading0 + at_knots[piece] + knots_k[piece] * into + 0.5 * slope * into**2
-    turn = np.diff(heading)
-    chord = ds * np.sinc(turn / (2.0 * np.pi))  # np.sinc(x) = sin(pi x) / (pi x)
-    middle = heading[:-1] + 0.5 * turn
-    x = np.concatenate([[0.0], np.cumsum(chord * np.cos(middle))])
-    y = np.concatenate([[0.0], np.cumsum(chord * np.sin(middle))])
-    return x, y, heading, curvature
+    interpolant of (knots_s m, knots_k 1/m), by the compiled
+    :func:`integrate_curvature`."""
+    out = np.empty((4, n_segments + 1))
+    _construction_kernels().integrate_curvature(
+        np.ascontiguousarray(knots_s, dtype=np.float64),
+        np.ascontiguousarray(knots_k, dtype=np.float64), float(heading0), float(ds), out)
+    return out[0], out[1], out[2], out[3]
+
+
+@kernel("void(float64[::1], float64[::1], float64, float64, float64[:, :])")
+def integrate_curvature(knots_s, knots_k, heading0, ds, out):
+    """The curve from the origin with initial heading ``heading0`` (rad) whose curvature
+    is the piecewise-linear interpolant of (knots_s m, non-decreasing from 0, knots_k
+    1/m; held at its last value beyond the last knot), sampled at s = i ds (m) into
+    ``out`` (4, m): rows x, y (m), heading (rad), curvature (1/m).
+
+    The heading is the curvature's exact integral (piecewise quadratic); each step
+    between samples is the chord of the circular arc with the step's heading change,
+    exact for constant curvature (within O(ds^3 dk/ds) on the clothoid ramps).
+    """
+    last = knots_s.shape[0] - 1
+    piece = 0  # the knot interval of s: the last knot <= s, at most the last interval
+    at_knot = 0.0  # heading gained from s = 0 to knots_s[piece]
+    x = 0.0
+    y = 0.0
+    previous = 0.0
+    for i in range(out.shape[1]):
+        s = i * ds
+        while piece < last - 1 and knots_s[piece + 1] <= s:
+            at_knot += 0.5 * (knots_s[piece + 1] - knots_s[piece]) * (
+                knots_k[piece + 1] + knots_k[piece])
+            piece += 1
+        into = s - knots_s[piece]
+        width = knots_s[piece + 1] - knots_s[piece]
+        slope = (knots_k[piece + 1] - knots_k[piece]) / width if width > 0.0 else 0.0
+        heading = heading0 + at_knot + knots_k[piece] * into + 0.5 * slope * into * into
+        if s >= knots_s[last]:
+            curvature = knots_k[last]
+        elif into == 0.0:
+            curvature = knots_k[piece]
+        else:
+            curvature = slope * into + knots_k[piece]
+        if i > 0:
+            turn = heading - previous
+            chord = ds
+            if turn != 0.0:
+                half_turn = math.pi * (turn / (2.0 * math.pi))
+                chord = ds * (math.sin(half_turn) / half_turn)
+            middle = previous + 0.5 * turn
+            x += chord * math.cos(middle)
+            y += chord * math.sin(middle)
+        out[0, i] = x
+        out[1, i] = y
+        out[2, i] = heading
+        out[3, i] = curvature
+        previous = heading
+
+
+CONSTRUCTION_KERNELS = (integrate_curvature,)
+"""The kernels that build paths (:func:`_construction_kernels` compiles them)."""
+
+
+@functools.cache
+def _construction_kernels() -> ModuleType:
+    """The path-construction kernels, compiled once and cached on disk like the step's
+    (:func:`diffdrive_gym.simulation.codegen.load_kernels`; they use no model, so the
+    hub-force law is any)."""
+    return load_kernels(HUB_FORCE_LAWS[0], CONSTRUCTION_KERNELS)
 
 
 def circle_waypoints(radius: float = 5.0, n: int = 64, turns: float = 1.0) -> np.ndarray:
@@ -581,25 +669,35 @@ def pack(path: SampledPath, capacity: int | None = None,
     window_ahead = positive_number("window_ahead", window_ahead)
     if not (is_real(window_behind) and math.isfinite(window_behind) and window_behind >= 0):
         raise ValueError(f"window_behind must be a finite number >= 0, got {window_behind!r}")
-    row = np.zeros(size)
-    row[PATH_N] = path.n
-    row[PATH_DS] = path.ds
-    row[PATH_CLOSED] = 1.0 if path.closed else 0.0
-    row[PATH_LENGTH] = path.length
+    turn = 0.0
     if path.closed:
         # Heading gained over one lap: the closing segment's turn is taken from the
         # curvature, then the total rounded to a multiple of 2 pi (exact for a loop).
         closing = path.heading[-1] - path.heading[0] + 0.5 * path.ds * (
             path.curvature[-1] + path.curvature[0])
-        row[PATH_TURN] = 2.0 * math.pi * round(closing / (2.0 * math.pi))
-    row[PATH_AHEAD] = math.ceil(window_ahead / path.ds - 1e-9)
-    row[PATH_BEHIND] = math.ceil(window_behind / path.ds - 1e-9)
-    row[PATH_CAPACITY] = capacity
+        turn = 2.0 * math.pi * round(closing / (2.0 * math.pi))
+    row = np.zeros(size)
+    _write_header(row, path.n, path.ds, path.closed, path.length, turn, window_ahead,
+                  window_behind, capacity)
     for block, values in ((PATH_X, path.x), (PATH_Y, path.y), (PATH_HEADING, path.heading),
                           (PATH_CURVATURE, path.curvature)):
         start = PATH_HEADER + block * capacity
         row[start:start + path.n] = values
     return row
+
+
+def _write_header(row: np.ndarray, n: int, ds: float, closed: bool, length: float,
+                  turn: float, window_ahead: float, window_behind: float,
+                  capacity: int) -> None:
+    """The header of a packed row (see the module docstring)."""
+    row[PATH_N] = n
+    row[PATH_DS] = ds
+    row[PATH_CLOSED] = 1.0 if closed else 0.0
+    row[PATH_LENGTH] = length
+    row[PATH_TURN] = turn
+    row[PATH_AHEAD] = math.ceil(window_ahead / ds - 1e-9)
+    row[PATH_BEHIND] = math.ceil(window_behind / ds - 1e-9)
+    row[PATH_CAPACITY] = capacity
 
 
 # --------------------------------------------------------------------------- kernels

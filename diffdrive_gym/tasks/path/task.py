@@ -182,7 +182,8 @@ class PathTask(TrackingTask):
     def new_geometry(self, rng: np.random.Generator, options: Mapping[str, Any]) -> np.ndarray:
         path = options.get("path")
         if path is None:
-            path = paths.random_path(rng, self.path_length, self.max_curvature, PATH_DS)
+            return paths.random_path_row(rng, self.path_length, self.max_curvature, PATH_DS,
+                                         self.capacity)
         return paths.pack(path, self.capacity)
 
     def start_pose(self, geometry: np.ndarray, offset: float, heading: float) -> np.ndarray:
