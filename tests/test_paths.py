@@ -422,8 +422,10 @@ def test_pack_layout():
     assert row[P.PATH_CAPACITY] == capacity
     for block, values in ((P.PATH_X, path.x), (P.PATH_Y, path.y),
                           (P.PATH_HEADING, path.heading), (P.PATH_CURVATURE, path.curvature)):
-        start = P.PATH_HEADER + block * capacity
-        assert np.array_equal(row[start:start + path.n], values)
+        for i in (0, 1, path.n // 2, path.n - 1):  # value `block` of sample i, as documented
+            assert row[P.PATH_HEADER + P.PATH_N_BLOCKS * i + block] == values[i]
+        assert np.array_equal(P.sample_table(row)[:, block], values)
+    assert not row[P.PATH_HEADER + P.PATH_N_BLOCKS * path.n:].any()  # unused samples: zero
     # Every constant a kernel names is exported for the code generator; no bare indices.
     for function in P.PATH_KERNELS:
         source = inspect.getsource(function)
@@ -499,10 +501,8 @@ def test_numba_kernels_equal_plain_python(compiled):
         j_plain = j_numba = 0
         for i in range(0, 3 * n, 7):
             k = min(i, n - 1) if row[P.PATH_CLOSED] == 0.0 else i % n
-            base_x = P.PATH_HEADER + P.PATH_X * 2100
-            base_y = P.PATH_HEADER + P.PATH_Y * 2100
-            x = row[base_x + k] + rng.uniform(-1, 1)
-            y = row[base_y + k] + rng.uniform(-1, 1)
+            x = P.sample_table(row)[k, P.PATH_X] + rng.uniform(-1, 1)
+            y = P.sample_table(row)[k, P.PATH_Y] + rng.uniform(-1, 1)
             theta = rng.uniform(-7, 7)
             plain = np.zeros(P.N_PATH_ERRORS)
             fast = np.zeros(P.N_PATH_ERRORS)

@@ -476,9 +476,9 @@ const START_POSES = {
                 geometry[K.LINE_Y] + offset * Math.cos(lineHeading), lineHeading + heading];
     },
     path(K, geometry, offset, heading) {
-        const capacity = Math.trunc(geometry[K.PATH_CAPACITY]), at = K.PATH_HEADER;
-        const x = geometry[at + K.PATH_X * capacity], y = geometry[at + K.PATH_Y * capacity];
-        const tangent = geometry[at + K.PATH_HEADING * capacity];
+        const at = K.PATH_HEADER;  // sample 0
+        const x = geometry[at + K.PATH_X], y = geometry[at + K.PATH_Y];
+        const tangent = geometry[at + K.PATH_HEADING];
         return [x - offset * Math.sin(tangent), y + offset * Math.cos(tangent), tangent + heading];
     },
 };

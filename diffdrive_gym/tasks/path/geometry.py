@@ -37,9 +37,13 @@ Header, at the offsets named ``PATH_N`` ... ``PATH_CAPACITY``: number of samples
 closed flag (1.0 / 0.0), length (m; open: (n - 1) ds, closed: n ds, the closing segment
 from the last sample back to the first included), lap turn (rad; closed: heading gained
 over one lap, 2 pi times the winding number, 0 for open), search window ahead and behind
-(segments), capacity. Then four blocks of ``capacity`` values each, starting at
-``PATH_HEADER + block * capacity`` for ``block`` in ``PATH_X, PATH_Y, PATH_HEADING,
-PATH_CURVATURE``; entries beyond n are zero and never read.
+(segments), capacity. Then ``capacity`` samples of ``PATH_N_BLOCKS`` values each: value
+``block`` (``PATH_X``, ``PATH_Y``, ``PATH_HEADING``, ``PATH_CURVATURE``) of sample i is at
+``PATH_HEADER + PATH_N_BLOCKS * i + block``; samples beyond n are zero and never read. A
+sample's values lie together, so a step reads a few adjacent cache lines of each robot's
+row, not four blocks ``capacity`` values apart (four memory pages per robot and step,
+which made a large batch's path step slower per robot than a small one's; see the
+speed guide).
 
 Per-step query (kernels)
 ------------------------
@@ -90,9 +94,9 @@ PATH_LENGTH = 3  # m, total arc length (closed: including the closing segment)
 PATH_TURN = 4  # rad, heading gained over one lap of a closed path (0 for open)
 PATH_AHEAD = 5  # segments searched ahead of the last match
 PATH_BEHIND = 6  # segments searched behind the last match
-PATH_CAPACITY = 7  # samples each block has room for
-PATH_HEADER = 8  # header length; blocks start here
-# Blocks (each ``capacity`` long) at PATH_HEADER + block * capacity.
+PATH_CAPACITY = 7  # samples the row has room for
+PATH_HEADER = 8  # header length; the samples start here
+# The values of sample i, at PATH_HEADER + PATH_N_BLOCKS * i + value.
 PATH_X = 0  # m
 PATH_Y = 1  # m
 PATH_HEADING = 2  # rad, unwrapped tangent angle
@@ -416,9 +420,9 @@ def random_path_row(rng: np.random.Generator, length: float, max_curvature: floa
     row = np.zeros(row_length(capacity))
     _write_header(row, n, ds, False, (n - 1) * ds, 0.0, DEFAULT_WINDOW_AHEAD,
                   DEFAULT_WINDOW_BEHIND, capacity)
-    blocks = row[PATH_HEADER:].reshape(PATH_N_BLOCKS, capacity)[:, :n]  # x, y, heading, k
+    samples = row[PATH_HEADER:].reshape(capacity, PATH_N_BLOCKS)[:n]  # x, y, heading, k
     _construction_kernels().integrate_curvature(
-        np.array(knots_s), np.array(knots_k), 0.0, float(ds), blocks)
+        np.array(knots_s), np.array(knots_k), 0.0, float(ds), samples.T)
     return row
 
 
@@ -460,7 +464,8 @@ def integrate_curvature(knots_s, knots_k, heading0, ds, out):
     """The curve from the origin with initial heading ``heading0`` (rad) whose curvature
     is the piecewise-linear interpolant of (knots_s m, non-decreasing from 0, knots_k
     1/m; held at its last value beyond the last knot), sampled at s = i ds (m) into
-    ``out`` (4, m): rows x, y (m), heading (rad), curvature (1/m).
+    ``out`` (4, m): rows x, y (m), heading (rad), curvature (1/m) (a view of a packed
+    row's samples, or an array of its own).
 
     The heading is the curvature's exact integral (piecewise quadratic); each step
     between samples is the chord of the circular arc with the step's heading change,
@@ -642,7 +647,7 @@ def sine_lane_waypoints(amplitude: float = 1.0, wavelength: float = 20.0,
 
 
 def row_length(capacity: int) -> int:
-    """Length of a packed row whose blocks hold ``capacity`` samples."""
+    """Length of a packed row with room for ``capacity`` samples."""
     if not (isinstance(capacity, (int, np.integer)) and capacity >= 2):
         raise ValueError(f"capacity must be an integer >= 2, got {capacity!r}")
     return PATH_HEADER + PATH_N_BLOCKS * int(capacity)
@@ -679,11 +684,19 @@ def pack(path: SampledPath, capacity: int | None = None,
     row = np.zeros(size)
     _write_header(row, path.n, path.ds, path.closed, path.length, turn, window_ahead,
                   window_behind, capacity)
+    samples = row[PATH_HEADER:].reshape(capacity, PATH_N_BLOCKS)
     for block, values in ((PATH_X, path.x), (PATH_Y, path.y), (PATH_HEADING, path.heading),
                           (PATH_CURVATURE, path.curvature)):
-        start = PATH_HEADER + block * capacity
-        row[start:start + path.n] = values
+        samples[:path.n, block] = values
     return row
+
+
+def sample_table(row: np.ndarray) -> np.ndarray:
+    """The n samples of a packed row as a view of shape (n, PATH_N_BLOCKS): columns
+    PATH_X, PATH_Y (m), PATH_HEADING (rad), PATH_CURVATURE (1/m)."""
+    n, capacity = int(row[PATH_N]), int(row[PATH_CAPACITY])
+    end = PATH_HEADER + PATH_N_BLOCKS * capacity
+    return row[PATH_HEADER:end].reshape(capacity, PATH_N_BLOCKS)[:n]
 
 
 def _write_header(row: np.ndarray, n: int, ds: float, closed: bool, length: float,
@@ -719,23 +732,22 @@ def nearest_segment_in(row, first, last, x, y):
     O((k ds)^2) relative, enough to choose a segment; path_errors then projects exactly).
     One pass, no division, no allocation."""
     n = int(row[PATH_N])
-    capacity = int(row[PATH_CAPACITY])
-    bx = PATH_HEADER + PATH_X * capacity
-    by = PATH_HEADER + PATH_Y * capacity
+    bx = PATH_HEADER + PATH_X
+    by = PATH_HEADER + PATH_Y
     inverse_ds2 = 1.0 / (row[PATH_DS] * row[PATH_DS])
     i0 = first % n
     if i0 < 0:
         i0 += n
-    ax = row[bx + i0]
-    ay = row[by + i0]
+    ax = row[bx + PATH_N_BLOCKS * i0]
+    ay = row[by + PATH_N_BLOCKS * i0]
     best = first
     best_d2 = math.inf
     for j in range(first, last + 1):
         i1 = i0 + 1
         if i1 == n:
             i1 = 0
-        bx1 = row[bx + i1]
-        by1 = row[by + i1]
+        bx1 = row[bx + PATH_N_BLOCKS * i1]
+        by1 = row[by + PATH_N_BLOCKS * i1]
         dx = bx1 - ax
         dy = by1 - ay
         u = ((x - ax) * dx + (y - ay) * dy) * inverse_ds2
@@ -786,25 +798,24 @@ def path_errors(row, x, y, theta, start_index, out):
     j = nearest_index(row, x, y, start_index)
     n = int(row[PATH_N])
     ds = row[PATH_DS]
-    capacity = int(row[PATH_CAPACITY])
     closed = row[PATH_CLOSED] != 0.0
     i0 = j % n
     if i0 < 0:
         i0 += n
     i1 = i0 + 1
-    bx = PATH_HEADER + PATH_X * capacity
-    by = PATH_HEADER + PATH_Y * capacity
-    bh = PATH_HEADER + PATH_HEADING * capacity
-    h0 = row[bh + i0]
+    bx = PATH_HEADER + PATH_X
+    by = PATH_HEADER + PATH_Y
+    bh = PATH_HEADER + PATH_HEADING
+    h0 = row[bh + PATH_N_BLOCKS * i0]
     if i1 == n:
         i1 = 0
-        h1 = row[bh + i1] + row[PATH_TURN]
+        h1 = row[bh + PATH_N_BLOCKS * i1] + row[PATH_TURN]
     else:
-        h1 = row[bh + i1]
+        h1 = row[bh + PATH_N_BLOCKS * i1]
     c0 = math.cos(h0)
     s0 = math.sin(h0)
-    rx = x - row[bx + i0]
-    ry = y - row[by + i0]
+    rx = x - row[bx + PATH_N_BLOCKS * i0]
+    ry = y - row[by + PATH_N_BLOCKS * i0]
     a = c0 * rx + s0 * ry  # along the tangent at sample i0
     b = -s0 * rx + c0 * ry  # along the left normal
     k = (h1 - h0) / ds  # curvature of the arc joining the two samples
@@ -813,8 +824,8 @@ def path_errors(row, x, y, theta, start_index, out):
     else:
         c1 = math.cos(h1)
         s1 = math.sin(h1)
-        rx1 = x - row[bx + i1]
-        ry1 = y - row[by + i1]
+        rx1 = x - row[bx + PATH_N_BLOCKS * i1]
+        ry1 = y - row[by + PATH_N_BLOCKS * i1]
         a1 = c1 * rx1 + s1 * ry1
         if not closed and j == n - 2 and a1 > 0.0:  # beyond the end: straight on
             cross = -s1 * rx1 + c1 * ry1
@@ -847,7 +858,7 @@ def curvature_at(row, s):
     path holds its first / last value before / beyond its ends, a closed one repeats."""
     n = int(row[PATH_N])
     ds = row[PATH_DS]
-    bk = PATH_HEADER + PATH_CURVATURE * int(row[PATH_CAPACITY])
+    bk = PATH_HEADER + PATH_CURVATURE
     if row[PATH_CLOSED] != 0.0:
         length = row[PATH_LENGTH]
         s = s - length * math.floor(s / length)
@@ -861,11 +872,11 @@ def curvature_at(row, s):
             return row[bk]
         u = s / ds
         if u >= n - 1:
-            return row[bk + n - 1]
+            return row[bk + PATH_N_BLOCKS * (n - 1)]
         i0 = int(math.floor(u))
         i1 = i0 + 1
     f = u - i0
-    return (1.0 - f) * row[bk + i0] + f * row[bk + i1]
+    return (1.0 - f) * row[bk + PATH_N_BLOCKS * i0] + f * row[bk + PATH_N_BLOCKS * i1]
 
 
 @kernel("void(float64[:, ::1], float64[:, ::1], int64[::1], float64[:, ::1])")

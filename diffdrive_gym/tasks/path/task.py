@@ -197,16 +197,11 @@ class PathTask(TrackingTask):
 
 def path_start(geometry: np.ndarray) -> tuple[float, float, float]:
     """(x, y, tangent heading) of a packed path's first sample."""
-    capacity = int(geometry[paths.PATH_CAPACITY])
-    at = paths.PATH_HEADER
-    return (float(geometry[at + paths.PATH_X * capacity]),
-            float(geometry[at + paths.PATH_Y * capacity]),
-            float(geometry[at + paths.PATH_HEADING * capacity]))
+    at = paths.PATH_HEADER  # sample 0
+    return (float(geometry[at + paths.PATH_X]), float(geometry[at + paths.PATH_Y]),
+            float(geometry[at + paths.PATH_HEADING]))
 
 
 def path_points(geometry: np.ndarray) -> np.ndarray:
     """The samples (n, 2) m of a packed path (for drawing and plots)."""
-    n, capacity = int(geometry[paths.PATH_N]), int(geometry[paths.PATH_CAPACITY])
-    x0 = paths.PATH_HEADER + paths.PATH_X * capacity
-    y0 = paths.PATH_HEADER + paths.PATH_Y * capacity
-    return np.column_stack([geometry[x0:x0 + n], geometry[y0:y0 + n]])
+    return paths.sample_table(geometry)[:, [paths.PATH_X, paths.PATH_Y]]
