@@ -228,9 +228,10 @@ def shipped_policy_or_none(env: Any) -> Path | None:
     """The PPO policy shipped for ``env`` (:func:`shipped_policy_path`), or None when none
     is shipped for its task.
 
-    The hook for the parking task's learned policy (being trained; none is shipped yet):
-    once ``agents.ppo.SHIPPED_POLICIES`` names a policy file for ``DiffDriveParking-v0``
-    and the file exists, the page offers it, provided that ``agents.js``'s PPO is given
+    The hook for a learned policy of the parking task's Dict id (the shipped one is for
+    the flat id, ``DiffDriveParkingFlat-v0``): once ``agents.ppo.SHIPPED_POLICIES`` names
+    a policy file for ``DiffDriveParking-v0`` and the file exists, the page offers it,
+    provided that ``agents.js``'s PPO is given
     the network's input for a Dict observation (it refuses one today, saying so:
     SB3's ``MultiInputPolicy`` concatenates the Dict's parts in its sorted keys' order,
     which is ``diffdrive.flattenObservation``'s) and :func:`policy_spec` can read the
