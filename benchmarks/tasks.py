@@ -1,7 +1,8 @@
 """``tasks``: the step cost at N = 1024 of the path task and of the realism options
 (``DiffDriveLineRandomized-v1``) against the plain line task, whole episodes; the cost is
 the process's CPU time (the step is serial here), which other jobs on the machine move
-far less than the wall time (printed beside it)."""
+far less than the wall time (printed beside it). Then where the extra cost lies: the
+path task's step without resets, and each realism option alone."""
 
 from __future__ import annotations
 
@@ -54,6 +55,7 @@ def bench_tasks(ctx: Context) -> None:
     report.ratio("1.3 / (path cost / line cost)", 1.3 * path, line,
                  baseline="target: the path task within 1.3x of the line task (CPU time)",
                  target=1.0)
+    report.value("path cost / line cost, CPU time", line / path, "x")
     report.value("path cost / line cost, wall time", medians[ids[0]] / medians[ids[1]], "x",
                  "moves with the machine's load")
     rng = np.random.default_rng(0)
@@ -65,7 +67,65 @@ def bench_tasks(ctx: Context) -> None:
     report.ratio("1.2 / (randomized cost / plain cost)", 1.2 * realism, line,
                  baseline="target: noise, delay, parameter ranges within 1.2x (CPU time)",
                  target=1.0)
+    report.value("randomized cost / plain cost, CPU time", line / realism, "x")
     report.value("randomized cost / plain cost, wall time", medians[ids[0]] / medians[ids[2]],
                  "x", "moves with the machine's load")
+    for env in envs.values():
+        env.close()
+    bench_task_parts(ctx, running, actions, episode)
+
+
+def cpu_rates(envs: dict, actions: np.ndarray, steps: int, repeats: int) -> dict[str, float]:
+    """Median env-steps per CPU second of each vector env over ``steps`` steps, interleaved."""
+    n = len(actions)
+    rates: dict[str, list[float]] = {name: [] for name in envs}
+    for _ in range(repeats):
+        for name, venv in envs.items():
+            start = time.process_time()
+            for _ in range(steps):
+                venv.step(actions)
+            rates[name].append(n * steps / (time.process_time() - start))
+    return {name: statistics.median(values) for name, values in rates.items()}
+
+
+def bench_task_parts(ctx: Context, running: dict, actions: np.ndarray, episode: int) -> None:
+    """Where the extra cost comes from: the path task without resets (one episode longer
+    than the measurement) and each realism option of DiffDriveLineRandomized-v1 alone,
+    against the plain line in the same way (CPU time, N = 1024)."""
+    import gymnasium as gym
+
+    from diffdrive_gym.tasks.tracking.task import LOW_COST_ROBOT
+
+    n = len(actions)
+    report = ctx.report
+
+    def make(env_id: str, **kwargs):
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                            **running, **kwargs)
+        venv.reset(seed=0)
+        return venv
+
+    long = {"max_episode_steps": 100 * episode}
+    envs = {"line": make("DiffDriveLine-v1", **long), "path": make("DiffDrivePath-v1", **long)}
+    rates = cpu_rates(envs, actions, episode // 2, ctx.repeats(3, 2))
+    report.value("path cost / line cost, without resets", rates["line"] / rates["path"], "x",
+                 "the step alone; the difference to the figure above is the resets")
+    for venv in envs.values():
+        venv.close()
+    spread = ("param_ranges", "motor_constant_range")
+    parts = {
+        "line": {},
+        "observation noise": {"observation_noise": LOW_COST_ROBOT["observation_noise"]},
+        "action delay": {"action_delay": LOW_COST_ROBOT["action_delay"]},
+        "parameter spread": {key: LOW_COST_ROBOT[key] for key in spread},
+    }
+    envs = {name: make("DiffDriveLine-v1", **kwargs) for name, kwargs in parts.items()}
+    rates = cpu_rates(envs, actions, episode, ctx.repeats(3, 2))
+    for name in list(parts)[1:]:
+        report.value(f"line with {name} only / plain line, CPU time",
+                     rates["line"] / rates[name], "x",
+                     f"{envs[name].unwrapped.batch.n_substeps} RK4 substeps")
+    for venv in envs.values():
+        venv.close()
 
 

@@ -4,8 +4,9 @@ Build (the ``docs`` extra): ``python -m sphinx -W -b html docs docs/_build/html`
 (or ``nox -s docs``). Warnings are errors and every internal reference must resolve
 (``nitpicky``). The build is offline: no intersphinx, no CDN (math is drawn at build
 time by ``_ext/offline_math.py``), and ``_ext/offline_check.py`` fails the build when a
-built page would load a remote script, stylesheet or image. The tutorials are executed on every build
-(myst-nb); ``DIFFDRIVE_DOCS_EXECUTE=cache`` reuses unchanged notebooks' outputs locally.
+built page would load a remote script, stylesheet or image. The tutorials are executed on
+every build (myst-nb); ``DIFFDRIVE_DOCS_EXECUTE=cache`` reuses unchanged notebooks' outputs
+locally.
 """
 
 from __future__ import annotations

@@ -11,7 +11,9 @@
 # outputs/eval_path (path task), outputs/post.
 # The path task (the shipped path policy) and the post's figures do not need the new
 # policy: they run beside the training, on the core it leaves free (torch has one thread
-# and the env steps between its updates), and their output is printed when they are done.
+# and the env steps between its updates). The new policy's comparison, line evaluation
+# and robustness table run side by side after it, on both cores. Each output is printed
+# when everything is done, in this order.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -24,11 +26,17 @@ path_job=$!
 python scripts/reproduce_post.py --out outputs/post > outputs/post.log 2>&1 &
 post_job=$!
 python scripts/train_ppo.py --env-id DiffDriveLineRandomized-v1 --out runs/ppo "$@"
-diffdrive-zoo compare runs/ppo/model.zip --out outputs/compare
-python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval
-python scripts/evaluate.py --task robustness --ppo-model runs/ppo/model.zip --video --out outputs/robustness
+diffdrive-zoo compare runs/ppo/model.zip --out outputs/compare > outputs/compare.log 2>&1 &
+compare_job=$!
+python scripts/evaluate.py --ppo-model runs/ppo/model.zip --out outputs/eval \
+    > outputs/eval.log 2>&1 &
+eval_job=$!
 status=0
-wait "$path_job" || status=$?
-wait "$post_job" || status=$?
-cat outputs/eval_path.log outputs/post.log
+python scripts/evaluate.py --task robustness --ppo-model runs/ppo/model.zip --video \
+    --out outputs/robustness > outputs/robustness.log 2>&1 || status=$?
+for job in "$compare_job" "$eval_job" "$path_job" "$post_job"; do
+    wait "$job" || status=$?
+done
+cat outputs/compare.log outputs/eval.log outputs/robustness.log outputs/eval_path.log \
+    outputs/post.log
 exit "$status"
