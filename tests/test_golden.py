@@ -1,12 +1,15 @@
-"""The term-based line env equals the env of revision cbc96de bit for bit.
+"""The term-based envs equal the envs of earlier revisions bit for bit.
 
 ``tests/data/line_v0_cbc96de.npz`` was recorded by ``tests/data/record_line_v0.py`` at
 revision cbc96de, before the env was made of named terms: three single-env episodes
 (random actions, the post's case with a termination) and a 4-env vector run with
 NEXT_STEP autoresets. The shipped v0 policy and every figure measured on the old env
-stay valid only if these match exactly.
+stay valid only if these match exactly. ``tests/data/tracking_ids_2df034a.npz`` holds the
+other line and path ids' episodes, recorded at revision 2df034a by
+``tests/data/record_tracking_ids.py``, which the test below runs again.
 """
 
+import importlib.util
 from pathlib import Path
 
 import gymnasium as gym
@@ -59,3 +62,29 @@ def test_vector_env_matches_the_recorded_run() -> None:
     np.testing.assert_array_equal(np.array(rewards), GOLDEN["vec_reward"])
     np.testing.assert_array_equal(np.array(terminated), GOLDEN["vec_terminated"])
     np.testing.assert_array_equal(np.array(truncated), GOLDEN["vec_truncated"])
+
+
+def _recorder():
+    """``tests/data/record_tracking_ids.py``, the recorder of the other tracking ids."""
+    path = Path(__file__).parent / "data" / "record_tracking_ids.py"
+    spec = importlib.util.spec_from_file_location("record_tracking_ids", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+RECORDER = _recorder()
+TRACKING_GOLDEN = np.load(Path(__file__).parent / "data" / "tracking_ids_2df034a.npz")
+
+
+@pytest.mark.parametrize("env_id", RECORDER.IDS)
+def test_tracking_ids_match_the_episodes_recorded_before_the_task_engine(env_id: str) -> None:
+    """Every other tracking id, recorded at revision 2df034a (before the task engine, the
+    path rows' new layout and the compiled path integration): random and given paths,
+    realism draws, a vector run through autoresets, bit for bit."""
+    recorded = {k: v for k, v in TRACKING_GOLDEN.items() if k.startswith(f"{env_id}/")}
+    now = RECORDER.record(env_id)
+    assert sorted(now) == sorted(recorded)
+    assert recorded[f"{env_id}/vec/ended"].any(), "the recording includes autoresets"
+    for key, value in now.items():
+        np.testing.assert_array_equal(value, recorded[key], err_msg=key)

@@ -353,6 +353,10 @@ def test_compiled_integration_equals_the_numpy_reference_and_plain_python(seed):
     for got, want, again in zip(compiled, reference, plain, strict=True):
         np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12)
         np.testing.assert_allclose(got, again, rtol=0.0, atol=1e-12)
+    # heading and curvature are numpy's arithmetic exactly; x and y differ by libm's sine
+    # and cosine against numpy's
+    np.testing.assert_array_equal(compiled[2], reference[2])
+    np.testing.assert_array_equal(compiled[3], reference[3])
 
 
 @pytest.mark.parametrize("seed", range(8))

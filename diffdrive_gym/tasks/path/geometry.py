@@ -469,7 +469,10 @@ def integrate_curvature(knots_s, knots_k, heading0, ds, out):
 
     The heading is the curvature's exact integral (piecewise quadratic); each step
     between samples is the chord of the circular arc with the step's heading change,
-    exact for constant curvature (within O(ds^3 dk/ds) on the clothoid ramps).
+    exact for constant curvature (within O(ds^3 dk/ds) on the clothoid ramps). Heading
+    and curvature are numpy's formulas bit for bit (the module's integration before it
+    was compiled); x and y take libm's sine and cosine where numpy used its own, so they
+    differ from that integration's by a few ulp (7e-15 m over 80 m).
     """
     last = knots_s.shape[0] - 1
     piece = 0  # the knot interval of s: the last knot <= s, at most the last interval
@@ -486,7 +489,7 @@ def integrate_curvature(knots_s, knots_k, heading0, ds, out):
         into = s - knots_s[piece]
         width = knots_s[piece + 1] - knots_s[piece]
         slope = (knots_k[piece + 1] - knots_k[piece]) / width if width > 0.0 else 0.0
-        heading = heading0 + at_knot + knots_k[piece] * into + 0.5 * slope * into * into
+        heading = heading0 + at_knot + knots_k[piece] * into + 0.5 * slope * (into * into)
         if s >= knots_s[last]:
             curvature = knots_k[last]
         elif into == 0.0:
