@@ -513,7 +513,7 @@ def integrate_curvature(knots_s, knots_k, heading0, ds, out):
 
 
 CONSTRUCTION_KERNELS = (integrate_curvature,)
-"""The kernels that build paths (:func:`_construction_kernels` compiles them)."""
+"""The kernels that build paths (``_construction_kernels()`` compiles them)."""
 
 
 @functools.cache
