@@ -30,7 +30,7 @@ compile_imports agents.export diffdrive_gym.render diffdrive_gym.simulation.mode
     diffdrive_zoo.robustness imageio.v2 matplotlib.pyplot pygame pytest scipy.integrate \
     sympy.physics.mechanics
 wait $!
-# numba, llvmlite, gymnasium and numpy are compiled whole (about 2 s): numba imports most of
+# numba, llvmlite, gymnasium and numpy are compiled whole (about 3 s): numba imports most of
 # its modules lazily, when a kernel first loads from its cache, which no import above
 # reaches; without their bytecode every process compiled them again (a warm env start
 # took 2.0 s instead of 1.1 s where PYTHONDONTWRITEBYTECODE is set).

@@ -420,9 +420,8 @@ def random_path_row(rng: np.random.Generator, length: float, max_curvature: floa
     row = np.zeros(row_length(capacity))
     _write_header(row, n, ds, False, (n - 1) * ds, 0.0, DEFAULT_WINDOW_AHEAD,
                   DEFAULT_WINDOW_BEHIND, capacity)
-    samples = row[PATH_HEADER:].reshape(capacity, PATH_N_BLOCKS)[:n]  # x, y, heading, k
     _construction_kernels().integrate_curvature(
-        np.array(knots_s), np.array(knots_k), 0.0, float(ds), samples.T)
+        np.array(knots_s), np.array(knots_k), 0.0, float(ds), sample_table(row).T)
     return row
 
 
@@ -687,10 +686,10 @@ def pack(path: SampledPath, capacity: int | None = None,
     row = np.zeros(size)
     _write_header(row, path.n, path.ds, path.closed, path.length, turn, window_ahead,
                   window_behind, capacity)
-    samples = row[PATH_HEADER:].reshape(capacity, PATH_N_BLOCKS)
+    samples = sample_table(row)
     for block, values in ((PATH_X, path.x), (PATH_Y, path.y), (PATH_HEADING, path.heading),
                           (PATH_CURVATURE, path.curvature)):
-        samples[:path.n, block] = values
+        samples[:, block] = values
     return row
 
 
