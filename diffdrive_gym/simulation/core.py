@@ -18,7 +18,7 @@ from types import ModuleType
 
 import numpy as np
 
-from diffdrive_gym.simulation.codegen import kernel, load_kernels
+from diffdrive_gym.simulation.codegen import kernel, load_kernels, plain_kernels
 from diffdrive_gym.simulation.generated import N_CONSTANTS, constants, rhs
 from diffdrive_gym.simulation.layout import N_INPUTS, N_STATES, P_K1, P_K2, S_PHI1_DOT, S_PHI2_DOT
 
@@ -112,7 +112,7 @@ def rhs_jacobian(s, v, p, jac):
 
 
 CORE_KERNELS = (rk4_step, rk4_trajectory, rhs_jacobian)
-"""What ``simulate()`` and ``stable_substeps`` need: compiled first, so a cold start is short."""
+"""What ``simulate()`` needs, and ``stable_substeps`` (which runs them as plain Python)."""
 BATCH_KERNELS = (rk4_step, rk4_advance, rhs_batch)
 """The batched entry points (many robots, each with its own parameters)."""
 
@@ -120,6 +120,14 @@ BATCH_KERNELS = (rk4_step, rk4_advance, rhs_batch)
 def kernels(hub_force: str = "wheel") -> ModuleType:
     """``rk4_trajectory`` and ``rhs_jacobian`` for one hub-force law (``codegen.load_kernels``)."""
     return load_kernels(hub_force, CORE_KERNELS)
+
+
+@functools.cache
+def _plain_core(hub_force: str) -> ModuleType:
+    """The core module run as plain Python, for the substep rule's Jacobians: three
+    Jacobians per parameter row (54 ``rhs`` calls) take under 1 ms in Python, where
+    compiling ``rhs_jacobian`` added 1.6 s to every cold start (the same arithmetic)."""
+    return plain_kernels(hub_force, CORE_KERNELS)
 
 
 def batch_kernels(hub_force: str = "wheel") -> ModuleType:
@@ -147,7 +155,7 @@ def _probe_states(params: np.ndarray, v_max: float) -> list[np.ndarray]:
 def fastest_eigenvalues(params: np.ndarray, v_max: float, hub_force: str = "wheel") -> np.ndarray:
     """All eigenvalues (1/s) of the Jacobian at the probe states for each robot's params."""
     params = np.ascontiguousarray(np.atleast_2d(params), dtype=np.float64)
-    core = kernels(hub_force)
+    core = _plain_core(hub_force)
     jac = np.empty((N_STATES, N_STATES))
     volts = np.zeros(N_INPUTS)
     eigenvalues = []
