@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import os
 import statistics
+import time
 
 import numpy as np
 
-from benchmarks.harness import Context, rate_per_second, section
+from benchmarks.harness import Context, section
 
 IDS = ("DiffDriveLine-v1", "DiffDriveLineRandomized-v1", "DiffDrivePath-v1")
 N = 1024
@@ -39,40 +40,66 @@ def check_bitwise(serial, threaded, steps: int) -> None:
                 raise RuntimeError(f"the threaded step differs from the serial one at step {step}")
 
 
+class TimedBatch:
+    """Wraps a batch's ``step`` to add up the wall time spent in it (the compiled step,
+    threaded or not), while the vector env around it runs as usual."""
+
+    def __init__(self, venv) -> None:
+        self.batch = venv.unwrapped.batch
+        self.step = self.batch.step
+        self.seconds = 0.0
+        self.batch.step = self.timed_step
+
+    def timed_step(self, *args, **kwargs) -> None:
+        start = time.perf_counter()
+        self.step(*args, **kwargs)
+        self.seconds += time.perf_counter() - start
+
+
+def timed_steps(venv, timer: TimedBatch, actions: np.ndarray, budget: float
+                ) -> tuple[float, float]:
+    """(seconds per vector step, seconds per step inside the compiled step), stepping
+    ``venv`` for ``budget`` s."""
+    timer.seconds = 0.0
+    steps = 0
+    start = time.perf_counter()
+    while steps < 2 or time.perf_counter() - start < budget:
+        venv.step(actions)
+        steps += 1
+    return (time.perf_counter() - start) / steps, timer.seconds / steps
+
+
 @section("threads", "vector env at N = 1024: the step in 2 threads vs the serial step")
 def bench_threads(ctx: Context) -> None:
     report = ctx.report
     budget = 0.3 if ctx.quick else 1.0
     threads = 2
     actions = np.full((N, 2), 0.5, dtype=np.float32)
-    actions_f64 = actions.astype(np.float64)  # what the vector env hands the batch
     for env_id in IDS:
         serial, threaded = vector_env(env_id, 1), vector_env(env_id, threads)
         check_bitwise(serial, threaded, 50 if ctx.quick else 450)  # past the time limit
-        rates: dict[int, list[float]] = {1: [], threads: []}
+        timers = {1: TimedBatch(serial), threads: TimedBatch(threaded)}
+        whole: dict[int, list[float]] = {1: [], threads: []}
+        inside: dict[int, list[float]] = {1: [], threads: []}
         for _ in range(ctx.repeats(7, 3)):  # interleaved, so load changes hit both alike
             for count, venv in ((1, serial), (threads, threaded)):
-                rates[count].append(rate_per_second(lambda v=venv: v.step(actions), N, budget))
-        one, two = statistics.median(rates[1]), statistics.median(rates[threads])
-        report.value(f"{env_id}: serial", one, "env-steps/s")
-        report.value(f"{env_id}: {threads} threads", two, "env-steps/s",
+                step, compiled = timed_steps(venv, timers[count], actions, budget)
+                whole[count].append(step)
+                inside[count].append(compiled)
+        one, two = (statistics.median(whole[k]) for k in (1, threads))
+        one_inside, two_inside = (statistics.median(inside[k]) for k in (1, threads))
+        report.value(f"{env_id}: serial", N / one, "env-steps/s")
+        report.value(f"{env_id}: {threads} threads", N / two, "env-steps/s",
                      "bitwise equal to the serial step (checked over 450 steps)")
-        report.ratio(f"{env_id}: {threads} threads / serial", two, one,
+        report.ratio(f"{env_id}: {threads} threads / serial", one, two,
                      baseline="the same env stepping serially, same run",
                      target=1.8 if env_id == IDS[0] else None)
-        alone: dict[int, list[float]] = {1: [], threads: []}
-        for _ in range(ctx.repeats(7, 3)):
-            for count, venv in ((1, serial), (threads, threaded)):
-                batch = venv.unwrapped.batch
-                alone[count].append(rate_per_second(lambda b=batch: b.step(actions_f64), N,
-                                                    budget))
-        one_alone, two_alone = statistics.median(alone[1]), statistics.median(alone[threads])
-        report.ratio(f"{env_id}: compiled step alone, {threads} threads / serial", two_alone,
-                     one_alone, baseline="RobotBatch.step serially, same run")
-        report.value(f"{env_id}: vector step outside the compiled one", 1e6 * N / one
-                     - 1e6 * N / one_alone, "us", "per step, serial: resets, observations, "
-                     "infos (the threaded env's: "
-                     f"{1e6 * N / two - 1e6 * N / two_alone:.0f} us)")
+        report.ratio(f"{env_id}: compiled step alone, {threads} threads / serial", one_inside,
+                     two_inside, baseline="its time inside the same serial vector steps")
+        report.value(f"{env_id}: vector step outside the compiled one, serial",
+                     1e6 * (one - one_inside), "us",
+                     f"per step: resets, observations, infos ({threads} threads: "
+                     f"{1e6 * (two - two_inside):.0f} us)")
         serial.close()
         threaded.close()
     report.note(f"1-min load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores: "
