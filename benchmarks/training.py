@@ -13,6 +13,10 @@ named baseline revision, and the residual wrapper alone.
   tree's agents), on the same observations.
 - Whether each pair of runs trained bitwise the same policy (its weights and VecNormalize
   statistics): the speed-up must not change what is learnt.
+- Where a training step's time goes: the recipe's env stack (``train_ppo.make_env``:
+  the diffdrive vector env, VecMonitor, the LQR residual, VecNormalize) per vector step,
+  layer by layer, and its share of this tree's training time; the rest is SB3's policy,
+  rollout buffer and gradient steps.
 """
 
 from __future__ import annotations
@@ -86,6 +90,38 @@ def wrapper_step_seconds(ctx: Context) -> tuple[float, float]:
     return batch, looped
 
 
+def env_stack_seconds(ctx: Context) -> tuple[dict[str, float], int]:
+    """Seconds per vector step of each layer of the recipe's training env (zero actions),
+    innermost first, each including the layers inside it; and the number of envs."""
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from diffdrive_zoo import train_ppo
+
+    hyperparams = train_ppo.load_hyperparams(train_ppo.DEFAULT_CONFIG, ENV_ID)
+    venv = train_ppo.make_env(ENV_ID, hyperparams["n_envs"], hyperparams["normalize"],
+                              training=True, seed=0,
+                              env_kwargs=hyperparams.get("env_kwargs"),
+                              wrappers=train_ppo.vec_env_wrappers(
+                                  hyperparams.get("vec_env_wrapper")))
+    venv.reset()
+    layers = []
+    layer = venv
+    while isinstance(layer, VecEnv):  # down to the diffdrive adapter (its venv is native)
+        layers.append(layer)
+        layer = getattr(layer, "venv", None)
+    seconds = {}
+    for layer in reversed(layers):
+        actions = np.zeros((layer.num_envs, *layer.action_space.shape), dtype=np.float32)
+
+        def step(layer=layer, actions=actions) -> None:
+            layer.step_async(actions)
+            layer.step_wait()
+
+        seconds[type(layer).__name__] = median_seconds(step, ctx.repeats(301, 51))
+    venv.close()
+    return seconds, venv.num_envs
+
+
 @section("training", "PPO on the shipped recipe (LQR residual): this tree vs the baseline revision")
 def bench_training(ctx: Context) -> None:
     report = ctx.report
@@ -94,6 +130,9 @@ def bench_training(ctx: Context) -> None:
     report.value("one LQRAgent.act per env (32 calls)", looped, "s", "per vector step")
     report.ratio("LQR per vector step: per-env loop / batched", looped, batch,
                  baseline="one single-observation LQR per env, this tree's agents")
+    stack, n_envs = env_stack_seconds(ctx)
+    for name, seconds in stack.items():
+        report.value(f"recipe's env stack up to {name}", seconds, "s", "per vector step")
     timesteps = QUICK_TIMESTEPS if ctx.quick else TIMESTEPS
     revision = ctx.options.get("baseline_rev") or BASELINE_REVISION
     with tempfile.TemporaryDirectory(prefix="diffdrive-train-bench-") as tmp:
@@ -121,3 +160,6 @@ def bench_training(ctx: Context) -> None:
                  f"runs {[round(r) for r in rates['this tree']]}; {elapsed:.0f} s in all")
     report.ratio("training speed: this tree / baseline", new, old,
                  baseline=f"revision {revision}, same machine, same run", target=2.0)
+    share = list(stack.values())[-1] * new / n_envs  # env seconds per training second
+    report.value("env stack's share of this tree's training time", 100.0 * share, "%",
+                 "the rest: SB3's policy, rollout buffer and gradient steps")
