@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from diffdrive_gym.engine import draws
 from diffdrive_gym.engine.assemble import task_kernels, term_settings_values
 from diffdrive_gym.engine.slots import MEM_DELAY, SET_NOISE_ON
 from diffdrive_gym.engine.step import work_length
@@ -182,7 +183,7 @@ class RobotBatch:
         :meth:`observe` (once for all reset rows).
         """
         task = self.tasks[j]
-        motor_constants = rng.uniform(*task.motor_constant_range, size=2)
+        motor_constants = draws.uniform_pair(rng, *task.motor_constant_range)
         self.memory[j] = 0.0
         pose = task.start_episode(rng, options, self.geometry[j], self.memory[j])
         # Realism draws come last, and only when asked for, so a plain task's episodes
@@ -194,7 +195,7 @@ class RobotBatch:
         if self.settings[j, SET_NOISE_ON] > 0.0:
             self.noise[j] = rng.integers(0, 2**63, dtype=np.uint64)
         for name, (lo, hi) in task.param_ranges.items():
-            self.params[j, PARAMETER_NAMES.index(name)] = rng.uniform(lo, hi)
+            self.params[j, PARAMETER_NAMES.index(name)] = draws.uniform(rng, lo, hi)
         self.params[j, _K_SLICE] = options.get("motor_constants", motor_constants)
         self.states[j] = 0.0
         self.states[j, _POSE] = options.get("initial_pose", pose)

@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from diffdrive_gym.engine import draws
 from diffdrive_gym.engine.geometry import Geometry
 from diffdrive_gym.engine.settings import Number, Range, setting
 from diffdrive_gym.engine.shapes import PoseMarker, Reading
@@ -79,10 +80,10 @@ class ParkingTask(Task):
                       geometry: np.ndarray, memory: np.ndarray) -> np.ndarray:
         """At the origin, heading uniform in +-start_heading; the goal drawn around it (or
         given)."""
-        heading = rng.uniform(-self.start_heading, self.start_heading)
-        distance = rng.uniform(*self.goal_distance_range)
-        bearing = rng.uniform(-math.pi, math.pi)
-        goal_heading = rng.uniform(-math.pi, math.pi)
+        heading = draws.uniform(rng, -self.start_heading, self.start_heading)
+        distance = draws.uniform(rng, *self.goal_distance_range)
+        bearing = draws.uniform(rng, -math.pi, math.pi)
+        goal_heading = draws.uniform(rng, -math.pi, math.pi)
         drawn = (distance * math.cos(bearing), distance * math.sin(bearing), goal_heading)
         geometry[:] = quantities.goal_row(options.get("goal", drawn))
         return np.array([0.0, 0.0, heading])

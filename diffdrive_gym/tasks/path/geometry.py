@@ -82,6 +82,7 @@ from types import ModuleType
 
 import numpy as np
 
+from diffdrive_gym.engine import draws
 from diffdrive_gym.simulation.codegen import kernel, load_kernels
 from diffdrive_gym.simulation.layout import HUB_FORCE_LAWS
 from diffdrive_gym.validation import is_real, positive_number
@@ -430,17 +431,13 @@ def _random_knots(rng: np.random.Generator, length: float, max_curvature: float,
                   arc_length: tuple[float, float], min_curvature_fraction: float
                   ) -> tuple[list[float], list[float]]:
     """The knots (s m, k 1/m) of :func:`random_path`'s piecewise-linear curvature."""
-    def uniform(lo: float, hi: float) -> float:
-        # rng.uniform(lo, hi) bit for bit (lo + (hi - lo) * next double), 3x faster
-        return lo + (hi - lo) * rng.random()
-
     knots_s, knots_k = [0.0], [0.0]
     while knots_s[-1] < length:
-        s = knots_s[-1] + uniform(*straight_length)
+        s = knots_s[-1] + draws.uniform(rng, *straight_length)
         sign = (-1.0, 1.0)[rng.integers(0, 2)]  # rng.choice((-1.0, 1.0)), 4x faster
-        k = sign * uniform(min_curvature_fraction, 1.0) * max_curvature
+        k = sign * draws.uniform(rng, min_curvature_fraction, 1.0) * max_curvature
         ramp = abs(k) / max_sharpness
-        arc = uniform(*arc_length)
+        arc = draws.uniform(rng, *arc_length)
         knots_s += [s, s + ramp, s + ramp + arc, s + 2.0 * ramp + arc]
         knots_k += [0.0, k, k, 0.0]
     return knots_s, knots_k

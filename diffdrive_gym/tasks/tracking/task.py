@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from diffdrive_gym.engine import draws
 from diffdrive_gym.engine.settings import NONNEGATIVE, POSITIVE, setting
 from diffdrive_gym.engine.shapes import Reading
 from diffdrive_gym.engine.task import LOW_COST_ROBOT as ROBOT_LOW_COST
@@ -108,8 +109,8 @@ class TrackingTask(Task):
                       geometry: np.ndarray, memory: np.ndarray) -> np.ndarray:
         """Offset across the reference and heading error drawn uniformly (``start_offset``,
         ``start_heading``), then the episode's reference."""
-        offset = rng.uniform(-self.start_offset, self.start_offset)
-        heading = rng.uniform(-self.start_heading, self.start_heading)
+        offset = draws.uniform(rng, -self.start_offset, self.start_offset)
+        heading = draws.uniform(rng, -self.start_heading, self.start_heading)
         geometry[:] = self.new_geometry(rng, options)
         return self.start_pose(geometry, offset, heading)
 
