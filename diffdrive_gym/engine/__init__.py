@@ -9,6 +9,7 @@ quantities, memory, terms (:mod:`~diffdrive_gym.engine.terms`; the robot's own i
 compiles them with the shared step (:mod:`~diffdrive_gym.engine.step`, slots in
 :mod:`~diffdrive_gym.engine.slots`) into one numba module, and
 :class:`~diffdrive_gym.engine.batch.RobotBatch` keeps the per-robot arrays and steps
-them. :mod:`~diffdrive_gym.engine.docs` writes the MDP tables from the same definitions,
-per registered id.
+them; a task's start draws go through :mod:`~diffdrive_gym.engine.draws`.
+:mod:`~diffdrive_gym.engine.docs` writes the MDP tables from the same definitions, per
+registered id.
 """
