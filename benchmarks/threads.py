@@ -1,8 +1,8 @@
 """``threads``: the vector env's step split over threads (``RobotBatch.threads``, the
 environment variable ``DIFFDRIVE_GYM_THREADS``) against the serial step, on the line,
 randomised line and path tasks at N = 1024, after checking the two are bitwise equal;
-then the compiled step alone (``RobotBatch.step``, no resets, observations or infos)
-the same way, and the vector env's time per step outside it, which stays serial.
+within the same vector steps, the time in the compiled step (``RobotBatch.step``: no
+resets, observations or infos) and the time outside it, which stays serial.
 Target: the line task at N = 1024 at least 1.8x the serial speed on 2 cores (met only
 when the machine has its second core free: the load average is printed beside it)."""
 

@@ -14,7 +14,8 @@ named baseline revision, and the residual wrapper alone.
 - Whether each pair of runs trained bitwise the same policy (its weights and VecNormalize
   statistics): the speed-up must not change what is learnt.
 - Where a training step's time goes: the recipe's env stack (``train_ppo.make_env``:
-  the diffdrive vector env, VecMonitor, the LQR residual, VecNormalize) per vector step,
+  the diffdrive vector env, VecMonitor, the recipe's wrappers (the LQR residual and the
+  command history), VecNormalize) per vector step,
   layer by layer, and its share of this tree's training time; the rest is SB3's policy,
   rollout buffer and gradient steps.
 """
