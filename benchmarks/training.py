@@ -1,18 +1,22 @@
 """``training``: PPO training throughput of the shipped recipe (``DiffDriveLineRandomized-v1``
-in ``diffdrive_zoo/hyperparams/ppo.yml``: the LQR residual, 32 envs), this tree against a
-named baseline revision, and the residual wrapper alone.
+in ``diffdrive_zoo/hyperparams/ppo.yml``: the LQR residual), this tree against a named
+baseline revision, and the residual wrapper alone.
 
 - ``scripts/train_ppo.py --timesteps T`` of this tree and of ``BASELINE_REVISION`` (the
   revision issue 22 measured, whose ``LQRResidual`` ran one Python ``LQRAgent.act`` per
-  env and step), each in a fresh process, interleaved; the figure is each run's
-  ``steps_per_s`` (``model.learn``'s wall time, without start-up). Target: >= 2x. The
-  baseline is extracted with ``git archive`` (a clone with its history is needed;
-  ``--baseline-rev`` names another).
+  env and step), each in a fresh process with its own recipe and defaults, interleaved;
+  the figure is each run's ``steps_per_s`` (``model.learn``'s wall time, without
+  start-up). Target: >= 2x. The baseline is extracted with ``git archive`` (a clone with
+  its history is needed; ``--baseline-rev`` names another).
 - The wrapper's cost per vector step: ``LQRResidual`` (one batched LQR) against one
   single-observation LQR agent per env (the previous wrapper's structure, with this
   tree's agents), on the same observations.
-- Whether each pair of runs trained bitwise the same policy (its weights and VecNormalize
-  statistics): the speed-up must not change what is learnt.
+- What the recipe changed against the baseline (the YAML entry's keys, torch's threads),
+  and whether the runs trained bitwise the same policy (weights and VecNormalize
+  statistics): between the trees where the recipe is the same (a pure speed-up must not
+  change what is learnt), and between this tree's repeated runs (training is
+  deterministic). A changed recipe's result quality is not measured here: the robustness
+  table of its seeds is (the comments of the YAML entry).
 - Where a training step's time goes: the recipe's env stack (``train_ppo.make_env``:
   the diffdrive vector env, VecMonitor, the recipe's wrappers (the LQR residual and the
   command history), VecNormalize) per vector step,
@@ -43,8 +47,9 @@ from benchmarks.harness import (
 )
 
 ENV_ID = "DiffDriveLineRandomized-v1"
-TIMESTEPS = 65_536  # 8 rollouts of 32 envs x 256 steps, 40 gradient steps each
+TIMESTEPS = 65_536  # 8 rollouts of 8192 steps (the baseline's 32 x 256, this recipe's 128 x 64)
 QUICK_TIMESTEPS = 16_384
+CONFIG = Path("diffdrive_zoo") / "hyperparams" / "ppo.yml"
 
 
 def train_rate(tree: Path, out: Path, timesteps: int) -> float:
@@ -57,6 +62,24 @@ def train_rate(tree: Path, out: Path, timesteps: int) -> float:
                     str(10 * timesteps)],
                    env=env, cwd=tree, check=True, capture_output=True, timeout=1800)
     return float(json.loads((out / "train_summary.json").read_text())["steps_per_s"])
+
+
+def recipe_changes(base: Path, base_run: Path, new_run: Path) -> list[str]:
+    """What differs between the baseline's recipe and this tree's: the keys of the YAML
+    entry, and torch's threads in the gradient updates (from the runs' summaries; a
+    baseline without the setting used its one thread count)."""
+    from diffdrive_zoo.train_ppo import read_entry
+
+    old, new = read_entry(base / CONFIG, ENV_ID), read_entry(REPO / CONFIG, ENV_ID)
+    changes = [f"{key} {old.get(key)} -> {new.get(key)}" for key in sorted({*old, *new})
+               if old.get(key) != new.get(key)]
+    old_summary, new_summary = (json.loads((run / "train_summary.json").read_text())
+                                for run in (base_run, new_run))
+    threads = [summary.get("torch_update_threads", summary["torch_threads"])
+               for summary in (old_summary, new_summary)]
+    if threads[0] != threads[1]:
+        changes.append(f"torch threads in the updates {threads[0]} -> {threads[1]}")
+    return changes
 
 
 def same_policy(first: Path, second: Path) -> bool:
@@ -78,7 +101,7 @@ def wrapper_step_seconds(ctx: Context) -> tuple[float, float]:
     venv.seed(0)
     obs = venv.reset()
     batched = make_agent("lqr", env=venv)
-    singles = [make_agent("lqr", env=venv) for _ in range(32)]
+    singles = [make_agent("lqr", env=venv) for _ in range(venv.num_envs)]
     batched.act(obs)
     for agent, row in zip(singles, obs, strict=True):
         agent.act(row)
@@ -149,11 +172,22 @@ def bench_training(ctx: Context) -> None:
             rates["baseline"].append(train_rate(base, Path(tmp) / f"base{k}", timesteps))
             rates["this tree"].append(train_rate(REPO, Path(tmp) / f"new{k}", timesteps))
         elapsed = time.perf_counter() - start
-        same = [same_policy(Path(tmp) / f"base{k}", Path(tmp) / f"new{k}")
-                for k in range(len(rates["baseline"]))]
-    report.note(f"trained policies (weights and normalisation) bitwise equal between the "
-                f"trees in {sum(same)} of {len(same)} pairs"
-                + (": the same training, only faster" if all(same) else ""))
+        runs = len(rates["baseline"])
+        changes = recipe_changes(base, Path(tmp) / "base0", Path(tmp) / "new0")
+        if changes:
+            report.note(f"the recipe changed against {revision}: {'; '.join(changes)}")
+        else:
+            same = [same_policy(Path(tmp) / f"base{k}", Path(tmp) / f"new{k}")
+                    for k in range(runs)]
+            report.note(f"the same recipe as {revision}; trained policies (weights and "
+                        f"normalisation) bitwise equal between the trees in {sum(same)} of "
+                        f"{len(same)} pairs" + (": the same training, only faster"
+                                                 if all(same) else ""))
+        if runs > 1:
+            repeated = [same_policy(Path(tmp) / "new0", Path(tmp) / f"new{k}")
+                        for k in range(1, runs)]
+            report.note(f"this tree's repeated runs trained bitwise the same policy in "
+                        f"{sum(repeated)} of {len(repeated)}")
     old, new = statistics.median(rates["baseline"]), statistics.median(rates["this tree"])
     report.value(f"train_ppo.py {ENV_ID}, revision {revision}", old, "steps/s",
                  f"{timesteps} steps, runs {[round(r) for r in rates['baseline']]}")

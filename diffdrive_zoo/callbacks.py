@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -119,6 +120,37 @@ class RunCheckpointCallback(BaseCallback):
                         self.evaluation.history)
         rotate(self.directory, self.keep)
         self.next_at = (steps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class TorchThreadsCallback(BaseCallback):
+    """Torch's intra-op threads by phase of PPO: ``rollout`` while it collects rollouts,
+    where the env steps between the policy's forward passes on a few dozen observations
+    and needs a core of its own, and ``update`` in its gradient updates, where the env is
+    idle and the minibatches are large enough to split. Restores ``rollout`` at the end.
+    """
+
+    def __init__(self, rollout: int, update: int) -> None:
+        super().__init__(verbose=0)
+        for name, value in (("rollout", rollout), ("update", update)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} threads must be an integer >= 1, got {value!r}")
+        self.rollout = rollout
+        self.update = update
+
+    def _on_training_start(self) -> None:
+        torch.set_num_threads(self.rollout)
+
+    def _on_rollout_start(self) -> None:
+        torch.set_num_threads(self.rollout)
+
+    def _on_rollout_end(self) -> None:
+        torch.set_num_threads(self.update)
+
+    def _on_training_end(self) -> None:
+        torch.set_num_threads(self.rollout)
 
     def _on_step(self) -> bool:
         return True

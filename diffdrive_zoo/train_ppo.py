@@ -37,6 +37,7 @@ import argparse
 import contextlib
 import importlib
 import json
+import os
 import shutil
 import sys
 import time
@@ -59,11 +60,18 @@ from diffdrive_zoo.callbacks import (
     EVALUATIONS_FILE,
     RunCheckpointCallback,
     RunEvalCallback,
+    TorchThreadsCallback,
 )
 
 DEFAULT_CONFIG = Path(__file__).resolve().with_name("hyperparams") / "ppo.yml"
 """The committed hyperparameters (RL Zoo format), shipped with the package."""
 EVAL_SEED = 10_000  # the fixed evaluation episodes used during training
+
+
+def default_update_threads() -> int:
+    """Torch threads in PPO's gradient updates unless ``--update-threads`` says: two, or
+    one on a one-core machine (the updates' 1024-row minibatches gain little from more)."""
+    return min(2, os.cpu_count() or 1)
 
 
 SETTINGS_FILE = "train_args.json"
@@ -192,13 +200,15 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
         settings["timesteps"] = int(args.timesteps or entry["n_timesteps"])
         settings["n_envs"] = int(args.n_envs or entry["n_envs"])
         settings["threads"] = args.threads or 1
+        settings["update_threads"] = args.update_threads or default_update_threads()
         return {**settings, "config": str(args.config), "entry": entry}
     path = Path(args.resume) / SETTINGS_FILE
     if not path.is_file():
         raise SystemExit(f"train_ppo: --resume {args.resume}: no {SETTINGS_FILE} there (not "
                          "a run directory of this train_ppo)")
     settings = json.loads(path.read_text())
-    for name in ("timesteps", "threads"):
+    settings.setdefault("update_threads", settings["threads"])  # a run from before the split
+    for name in ("timesteps", "threads", "update_threads"):
         if getattr(args, name) is not None:
             settings[name] = getattr(args, name)
     return settings
@@ -235,6 +245,7 @@ def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dic
     policy = hyperparams.pop("policy")
     env_kwargs = dict(hyperparams.pop("env_kwargs", None) or {})
     wrappers = vec_env_wrappers(hyperparams.pop("vec_env_wrapper", None))
+    threads = TorchThreadsCallback(settings["threads"], settings["update_threads"])
     torch.set_num_threads(settings["threads"])
 
     env = make_env(env_id, n_envs, normalize, training=True, seed=settings["seed"],
@@ -269,8 +280,9 @@ def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dic
                                   settings["keep_checkpoints"], metadata, evaluation)
     resumed_from = int(model.num_timesteps) if checkpoint is not None else None
     start = time.perf_counter()
-    model.learn(total_timesteps=timesteps - model.num_timesteps, callback=[evaluation, saver],
-                reset_num_timesteps=checkpoint is None, progress_bar=args.progress_bar)
+    model.learn(total_timesteps=timesteps - model.num_timesteps,
+                callback=[threads, evaluation, saver], reset_num_timesteps=checkpoint is None,
+                progress_bar=args.progress_bar)
     wall = time.perf_counter() - start
     checkpoints.save_policy(model, out / "model.zip", metadata, stats_path=out / STATS_NAME)
     summary = {
@@ -280,6 +292,7 @@ def run(settings: Mapping[str, Any], out: Path, args: argparse.Namespace) -> dic
         "steps_per_s": (model.num_timesteps - (resumed_from or 0)) / wall,
         "best_mean_eval_reward": float(evaluation.best_mean_reward),
         "config": settings["config"], "torch_threads": settings["threads"],
+        "torch_update_threads": settings["update_threads"],
         "env_kwargs": env_kwargs,
         "vec_env_wrapper": [{f"{cls.__module__}.{cls.__qualname__}": kwargs}
                             for cls, kwargs in wrappers],
@@ -301,9 +314,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="continue the run in RUN_DIR from its newest complete "
                              "checkpoint, with its own settings (--timesteps may extend it)")
     parser.add_argument("--threads", type=int, default=None,
-                        help="torch threads (default 1, which leaves a core for the env on "
-                             "2 cores; a resumed run keeps its own unless given: another "
-                             "count may change the result's last bits)")
+                        help="torch threads while collecting rollouts (default 1, which "
+                             "leaves a core for the env on 2 cores; a resumed run keeps its "
+                             "own unless given: another count may change the result's last "
+                             "bits)")
+    parser.add_argument("--update-threads", type=int, default=None,
+                        help="torch threads in the gradient updates, where the env is idle "
+                             "(default 2, 1 on a one-core machine; a resumed run keeps its "
+                             "own unless given)")
     parser.add_argument("--eval-every", type=int, default=50_000, help="env steps")
     parser.add_argument("--eval-episodes", type=int, default=16)
     parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps")
@@ -311,7 +329,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="how many of the newest checkpoints to keep")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     args = parser.parse_args(argv)
-    for name in ("timesteps", "n_envs", "threads", "eval_every", "eval_episodes",
+    for name in ("timesteps", "n_envs", "threads", "update_threads", "eval_every", "eval_episodes",
                  "checkpoint_every", "keep_checkpoints"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -321,8 +339,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                        if name != "timesteps" and getattr(args, name) != parser.get_default(name))
         if given or args.out is not None:
             parser.error(f"--resume takes the run's own settings from RUN_DIR/{SETTINGS_FILE}; "
-                         f"drop {given or ['--out']} (only --timesteps, --threads and "
-                         "--no-progress-bar may be given)")
+                         f"drop {given or ['--out']} (only --timesteps, --threads, "
+                         "--update-threads and --no-progress-bar may be given)")
     elif args.out is None:
         args.out = "runs/ppo"
     return args

@@ -121,6 +121,18 @@ DiffDriveLine-v0:
 # LQR, weaves 0.12 cm p-p under one step of latency) but slower onto the line; with delay
 # (0, 2) 0.74 / 0.149 / 0.050 (two steps of latency 0.97 cm; rough even nominally,
 # 0.05). None replaced that entry; its delay (0, 2) and half-noise runs led to this one.
+# Speed (issue 22): 128 envs x 64 steps per rollout, where the shipped policy and every
+# run above used 32 x 256: the same 8192 steps and 40 gradient steps per update, in a
+# quarter as many vector steps, so SB3's per-step work (the policy's forward pass, the
+# rollout buffer) and the wrappers' run a quarter as often; with train_ppo's torch
+# threads split (one while the env steps, two in the updates) it trains about 2.3x
+# faster than the 32-env recipe did at revision 2df034a (scripts/benchmark.py --only
+# training). Rollouts of 64 steps are shorter than the 100-step episodes, so GAE
+# bootstraps from the value function more often; the scores hold (the columns above,
+# 1 and 2 update threads below): 128 x 64, seeds 0-2 with one thread throughout: 0.39 /
+# 0.67-0.93 / 0.022, 0.43 / 0.75-0.98 / 0.021, 0.39 / 0.69-0.93 / 0.025; 64 x 128,
+# seeds 0, 1: 0.36 / 0.64-1.04 / 0.025 (weaves 0.2 cm p-p under two steps of latency),
+# 0.38 / 0.66-0.91 / 0.024.
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_weight: 0.6
@@ -143,11 +155,11 @@ DiffDriveLineRandomized-v1:
         scale: 0.5
     - diffdrive_gym.integrations.sb3.CommandHistory:
         length: 3
-  n_envs: 32
+  n_envs: 128
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
-  n_steps: 256
+  n_steps: 64
   batch_size: 1024
   n_epochs: 5
   gamma: 0.99
