@@ -20,8 +20,8 @@ its own thread with its own scratch; robots do not interact, so the result is th
 serial step's bit for bit. It can pay only for large batches on a machine with a core
 to spare (measured by ``scripts/benchmark.py --only threads``); blocks are
 never smaller than ``MIN_THREAD_ROWS`` robots. Leave it at 1 where another process or
-library already uses the cores (``scripts/train_ppo.py`` trains on 32 robots with one
-torch thread and keeps the step serial).
+library already uses the cores (``scripts/train_ppo.py`` trains on 128 robots, one
+block, with torch's threads beside the env: one while it steps, two in the updates).
 """
 
 from __future__ import annotations
