@@ -128,11 +128,13 @@ DiffDriveLine-v0:
 # threads split (one while the env steps, two in the updates) it trains about 2.3x
 # faster than the 32-env recipe did at revision 2df034a (scripts/benchmark.py --only
 # training). Rollouts of 64 steps are shorter than the 100-step episodes, so GAE
-# bootstraps from the value function more often; the scores hold (the columns above,
-# 1 and 2 update threads below): 128 x 64, seeds 0-2 with one thread throughout: 0.39 /
-# 0.67-0.93 / 0.022, 0.43 / 0.75-0.98 / 0.021, 0.39 / 0.69-0.93 / 0.025; 64 x 128,
-# seeds 0, 1: 0.36 / 0.64-1.04 / 0.025 (weaves 0.2 cm p-p under two steps of latency),
-# 0.38 / 0.66-0.91 / 0.024.
+# bootstraps from the value function more often; the scores hold (the residual runs'
+# columns above): 128 x 64, seeds 0-2: 0.39 / 0.67-0.93 / 0.022, 0.43 / 0.75-0.98 /
+# 0.021, 0.39 / 0.69-0.93 / 0.025, no worse than LQR in all seven conditions for every
+# seed (the 32 x 256 runs: 0.39 / 0.68-0.95 / 0.023, 0.39 / 0.66-0.93 / 0.022, 0.37 /
+# 0.68-0.91 / 0.022); 64 x 128, seeds 0, 1: 0.36 / 0.64-1.04 / 0.025 (1.04x LQR and a
+# 0.2 cm p-p weave under two steps of latency), 0.38 / 0.66-0.91 / 0.024. Two torch
+# threads in the updates trained bitwise the same policies as one (seeds 0 and 1).
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_weight: 0.6
