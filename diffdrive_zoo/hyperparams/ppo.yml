@@ -125,9 +125,9 @@ DiffDriveLine-v0:
 # run above used 32 x 256: the same 8192 steps and 40 gradient steps per update, in a
 # quarter as many vector steps, so SB3's per-step work (the policy's forward pass, the
 # rollout buffer) and the wrappers' run a quarter as often; with train_ppo's torch
-# threads split (one while the env steps, two in the updates) it trains about 2.3x
-# faster than the 32-env recipe did at revision 2df034a (scripts/benchmark.py --only
-# training). Rollouts of 64 steps are shorter than the 100-step episodes, so GAE
+# threads split (one while the env steps, two in the updates) it trains 2.5x as fast
+# as the 32-env recipe did at revision 2df034a (scripts/benchmark.py --only training,
+# two runs on revision 9458854). Rollouts of 64 steps are shorter than the 100-step episodes, so GAE
 # bootstraps from the value function more often; the scores hold (the residual runs'
 # columns above): 128 x 64, seeds 0-2: 0.39 / 0.67-0.93 / 0.022, 0.43 / 0.75-0.98 /
 # 0.021, 0.39 / 0.69-0.93 / 0.025, no worse than LQR in all seven conditions for every
