@@ -24,7 +24,7 @@ def test_every_page_env_and_the_core_translate():
     for env_id in WEB_ENVS:
         task = gym.make(env_id).unwrapped.task
         module = task_kernels_js(task, "wheel")
-        assert {"step_batch", "observe_rows"} <= set(module.entry_points)
+        assert "step_batch" in set(module.entry_points)
         assert "function step_batch(" in module.source
         assert "BigInt.asUintN(64" in module.source  # the noise generator's uint64 wrap
     for law in HUB_FORCE_LAWS:

@@ -223,7 +223,7 @@ class TaskKernels:
     """The compiled step of one task structure and hub-force law.
 
     Attributes:
-        module: the kernel module (``step_batch``, ``observe_rows``, ...).
+        module: the kernel module (``step_batch``, ...).
         term_settings_index: the term-settings layout (:func:`term_settings_values`).
         observation_names, reward_names, termination_reasons: the task's names.
         success_codes: the status codes of its "success" terminations.
@@ -243,7 +243,7 @@ _compiled: dict[tuple, TaskKernels] = {}
 def _module_inputs(task: Task) -> tuple[list[Callable | str], dict[str, int],
                                         TermSettingsIndex]:
     generated, constants, index = _sources(task)
-    entry_points = [step.observe_rows, step.step_batch]
+    entry_points = [step.step_batch]
     if type(task).REWARD_FROM_QUANTITIES:
         entry_points.append(step.score_quantities)
     first = [core.rk4_step, step.clip, step.next_uniform, step.next_gaussian]

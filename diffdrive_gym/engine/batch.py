@@ -101,6 +101,8 @@ class RobotBatch:
         self.elapsed = np.zeros(n, dtype=np.int64)
         self.n_substeps = self._substeps(task)
         self._all_active = np.ones(n, dtype=np.bool_)
+        self._observed = np.zeros(n, dtype=np.bool_)  # the rows observe() recomputes
+        self._no_actions = np.zeros((n, 2))  # what observe() passes the step for actions
         self.work = np.empty(work_length(module.N_QUANTITIES, module.N_CONSTANTS))
         self._reward_keys = tuple(f"reward_{name}" for name in self.kernels.reward_names)
         self._info_slots = tuple((q.name, k) for k, q in enumerate(task.QUANTITIES) if q.info)
@@ -114,6 +116,8 @@ class RobotBatch:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        self.__dict__.setdefault("_observed", np.zeros(self.n, dtype=np.bool_))  # older pickles
+        self.__dict__.setdefault("_no_actions", np.zeros((self.n, 2)))
         self.kernels = task_kernels(self.task, self.hub_force)
 
     def _substeps(self, task: Task) -> int:
@@ -205,10 +209,16 @@ class RobotBatch:
         self.elapsed[j] = 0
 
     def observe(self, rows: np.ndarray) -> None:
-        """Recompute quantities and observations of ``rows`` (int64 indices) after resets."""
-        self.kernels.module.observe_rows(self.states, self.params, self.settings,
-                                         self.term_settings, self.geometry, self.memory,
-                                         self.noise, self.obs, self.quantities, rows)
+        """Recompute quantities and observations of ``rows`` (int64 indices) after resets
+        (the step's entry point with ``observe_only``: nothing moves)."""
+        observed = self._observed
+        observed[:] = False
+        observed[rows] = True
+        self.kernels.module.step_batch(
+            self.states, self._no_actions, self.params, self.settings, self.term_settings,
+            self.geometry, self.n_substeps, self.memory, self.noise, self.obs, self.reward,
+            self.reward_terms, self.status, self.quantities, self.elapsed, observed,
+            self.work, True)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the ``active`` robots (bool (n,), default all) one control period with
@@ -234,7 +244,8 @@ class RobotBatch:
             self.states[a:b], actions[a:b], self.params[a:b], self.settings[a:b],
             self.term_settings[a:b], self.geometry[a:b], self.n_substeps, self.memory[a:b],
             self.noise[a:b], self.obs[a:b], self.reward[a:b], self.reward_terms[a:b],
-            self.status[a:b], self.quantities[a:b], self.elapsed[a:b], active[a:b], work)
+            self.status[a:b], self.quantities[a:b], self.elapsed[a:b], active[a:b], work,
+            False)
         return code + a if code else 0
 
     def _step_threaded(self, actions: np.ndarray, active: np.ndarray) -> int:

@@ -177,38 +177,29 @@ def delayed(memory, command, applied):
     memory[N_MEMORY + 2 * (k - 1) + ACT_2] = command[ACT_2]
 
 
-@kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
-        "float64[:, ::1], float64[:, ::1], uint64[::1], float32[:, ::1], float64[:, ::1], "
-        "int64[::1])")
-def observe_rows(states, params, settings, term_settings, geometry, memory, noise, obs,
-                 quantities, rows):
-    """Quantities and observations of the robots in ``rows`` (after they were reset)."""
-    action = np.zeros(2)
-    measured_s = np.empty(N_STATES)
-    measured_q = np.empty(N_QUANTITIES)
-    for j in rows:
-        measure(states[j], params[j], settings[j], geometry[j], memory[j], quantities[j])
-        sense(states[j], params[j], settings[j], quantities[j], memory[j], noise, j, False,
-              measured_s, measured_q)
-        observe_robot(measured_s, params[j], settings[j], measured_q, memory[j], action,
-                      term_settings[j], obs[j])
-
-
 @kernel("int64(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
         "float64[:, ::1], float64[:, ::1], int64, float64[:, ::1], uint64[::1], "
         "float32[:, ::1], float64[::1], float64[:, ::1], int64[::1], float64[:, ::1], "
-        "int64[::1], boolean[::1], float64[::1])")
+        "int64[::1], boolean[::1], float64[::1], boolean)")
 def step_batch(states, actions, params, settings, term_settings, geometry, n_sub, memory,
-               noise, obs, reward, reward_terms, status, quantities, elapsed, active, work):
+               noise, obs, reward, reward_terms, status, quantities, elapsed, active, work,
+               observe_only):
     """One control step of every active robot. Returns 0, or 1 + the first active row
     whose action is not finite (and then changes nothing). Actions are clipped to
     [-1, 1] and scaled by v_max; a robot whose state stops being finite is held at its
-    last finite state and gets status STATUS_NON_FINITE."""
+    last finite state and gets status STATUS_NON_FINITE.
+
+    With ``observe_only`` the active robots, just reset, are not stepped: their
+    quantities and observations are computed from their state (the sensors read as at
+    rest, the action zero), and ``actions``, ``reward``, ``reward_terms``, ``status`` and
+    ``elapsed`` are neither read nor written. One entry point serves both, so a process
+    compiles the sensing and observation once."""
     n = states.shape[0]
-    for j in range(n):
-        if active[j] and not (math.isfinite(actions[j, ACT_1])
-                              and math.isfinite(actions[j, ACT_2])):
-            return 1 + j
+    if not observe_only:
+        for j in range(n):
+            if active[j] and not (math.isfinite(actions[j, ACT_1])
+                                  and math.isfinite(actions[j, ACT_2])):
+                return 1 + j
     # Scratch vectors as views of ``work`` (allocated once by the batch, work_length()
     # long): allocating them per call costs more than a one-robot step.
     scratch = work[:6 * N_STATES].reshape((6, N_STATES))
@@ -217,49 +208,58 @@ def step_batch(states, actions, params, settings, term_settings, geometry, n_sub
     at = 7 * N_STATES + N_QUANTITIES
     volts, action, applied = work[at:at + 2], work[at + 2:at + 4], work[at + 4:at + 6]
     c = work[at + 6:at + 6 + N_CONSTANTS]
+    stepped = not observe_only
     for j in range(n):
         if not active[j]:
             continue
         s, m_j, settings_j, t_j = states[j], memory[j], settings[j], term_settings[j]
-        control_dt = settings_j[SET_CONTROL_DT]
-        v_max = settings_j[SET_V_MAX]
-        h = control_dt / n_sub
-        action[ACT_1] = clip(actions[j, ACT_1], 1.0)
-        action[ACT_2] = clip(actions[j, ACT_2], 1.0)
-        delayed(m_j, action, applied)
-        volts[V_1] = applied[ACT_1] * v_max
-        volts[V_2] = applied[ACT_2] * v_max
-        for m in range(N_STATES):  # element by element: numba compiles an array copy slowly
-            scratch[5, m] = s[m]
-        constants(params[j], c)
-        for _ in range(n_sub):
-            rk4_step(s, volts, c, h, scratch[0], scratch[1], scratch[2], scratch[3],
-                     scratch[4])
         finite = True
-        for m in range(N_STATES):
-            finite = finite and math.isfinite(s[m])
-        if not finite:
-            for m in range(N_STATES):  # keep the last finite state
-                s[m] = scratch[5, m]
-        measure(s, params[j], settings_j, geometry[j], m_j, quantities[j])
-        if finite:
-            status[j] = status_robot(s, params[j], settings_j, quantities[j], m_j, action, t_j)
-            reward[j] = reward_robot(s, params[j], settings_j, quantities[j], m_j, action, t_j,
-                                     status[j], reward_terms[j])
+        if stepped:
+            control_dt = settings_j[SET_CONTROL_DT]
+            v_max = settings_j[SET_V_MAX]
+            h = control_dt / n_sub
+            action[ACT_1] = clip(actions[j, ACT_1], 1.0)
+            action[ACT_2] = clip(actions[j, ACT_2], 1.0)
+            delayed(m_j, action, applied)
+            volts[V_1] = applied[ACT_1] * v_max
+            volts[V_2] = applied[ACT_2] * v_max
+            for m in range(N_STATES):  # element by element: numba compiles an array copy slowly
+                scratch[5, m] = s[m]
+            constants(params[j], c)
+            for _ in range(n_sub):
+                rk4_step(s, volts, c, h, scratch[0], scratch[1], scratch[2], scratch[3],
+                         scratch[4])
+            for m in range(N_STATES):
+                finite = finite and math.isfinite(s[m])
+            if not finite:
+                for m in range(N_STATES):  # keep the last finite state
+                    s[m] = scratch[5, m]
         else:
-            reward[j] = 0.0
-            reward_terms[j, :] = 0.0
-            status[j] = STATUS_NON_FINITE
+            action[ACT_1] = 0.0
+            action[ACT_2] = 0.0
+        measure(s, params[j], settings_j, geometry[j], m_j, quantities[j])
+        if stepped:
+            if finite:
+                status[j] = status_robot(s, params[j], settings_j, quantities[j], m_j, action,
+                                         t_j)
+                reward[j] = reward_robot(s, params[j], settings_j, quantities[j], m_j, action,
+                                         t_j, status[j], reward_terms[j])
+            else:
+                reward[j] = 0.0
+                reward_terms[j, :] = 0.0
+                status[j] = STATUS_NON_FINITE
         seen_s, seen_q = s, quantities[j]  # ideal sensors: the truth, no copy
         if settings_j[SET_NOISE_ON] > 0.0 or settings_j[SET_ENCODER_TICKS] > 0.0:
-            sense(s, params[j], settings_j, quantities[j], m_j, noise, j, True, measured_s,
+            sense(s, params[j], settings_j, quantities[j], m_j, noise, j, stepped, measured_s,
                   measured_q)
             seen_s, seen_q = measured_s, measured_q
-        task_remember(seen_s, params[j], settings_j, seen_q, m_j)
-        m_j[MEM_PREVIOUS_ACTION_1] = action[ACT_1]
-        m_j[MEM_PREVIOUS_ACTION_2] = action[ACT_2]
+        if stepped:
+            task_remember(seen_s, params[j], settings_j, seen_q, m_j)
+            m_j[MEM_PREVIOUS_ACTION_1] = action[ACT_1]
+            m_j[MEM_PREVIOUS_ACTION_2] = action[ACT_2]
         observe_robot(seen_s, params[j], settings_j, seen_q, m_j, action, t_j, obs[j])
-        elapsed[j] += 1
+        if stepped:
+            elapsed[j] += 1
     return 0
 
 

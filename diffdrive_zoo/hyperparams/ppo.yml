@@ -134,7 +134,7 @@ DiffDriveLine-v0:
 # seed (the 32 x 256 runs: 0.39 / 0.68-0.95 / 0.023, 0.39 / 0.66-0.93 / 0.022, 0.37 /
 # 0.68-0.91 / 0.022); 64 x 128, seeds 0, 1: 0.36 / 0.64-1.04 / 0.025 (1.04x LQR and a
 # 0.2 cm p-p weave under two steps of latency), 0.38 / 0.66-0.91 / 0.024. Two torch
-# threads in the updates trained bitwise the same policies as one (seeds 0 and 1).
+# threads in the updates trained bitwise the same policies as one (seeds 0-2).
 DiffDriveLineRandomized-v1:
   env_kwargs:
     track_weight: 0.6

@@ -696,7 +696,6 @@ class Env {
         this.elapsed = new Float64Array(1);
         this.active = new Uint8Array([1]);
         this.work = new Float64Array(spec.work_length + registry.models[this.hub_force].N_CONSTANTS);
-        this.rows = new Int32Array([0]);
         this.n_substeps = this.substeps();
         this.geometry = null;
         this.rng = null;
@@ -786,8 +785,10 @@ class Env {
         this.reward_terms[0].fill(0);
         this.status[0] = 0;
         this.elapsed[0] = 0;
-        this.kernels.observe_rows(this.states, this.params, this.settings, this.q, this.geometryRows,
-                                  this.memory, this.noise, this.obs, this.quantities, this.rows);
+        this.kernels.step_batch(this.states, this.actions, this.params, this.settings, this.q,
+                                this.geometryRows, this.n_substeps, this.memory, this.noise, this.obs,
+                                this.reward, this.reward_terms, this.status, this.quantities,
+                                this.elapsed, this.active, this.work, true);  // observe only
         return { observation: this.observation(), info: this.info() };
     }
 
@@ -810,7 +811,7 @@ class Env {
         this.kernels.step_batch(this.states, this.actions, this.params, this.settings, this.q,
                                 this.geometryRows, this.n_substeps, this.memory, this.noise, this.obs,
                                 this.reward, this.reward_terms, this.status, this.quantities,
-                                this.elapsed, this.active, this.work);
+                                this.elapsed, this.active, this.work, false);
         return {
             observation: this.observation(), reward: this.reward[0],
             terminated: this.status[0] !== 0,
