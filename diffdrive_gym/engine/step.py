@@ -21,7 +21,8 @@ the action due now is applied as volts; RK4 advances the state; the task measure
 true quantities, from which termination and reward are computed; the sensors (encoder
 quantisation, Gaussian noise on the robot's sensors and the task's measured quantities)
 give the measured state and quantities, from which the task's memory and the
-observation are computed.
+observation are computed. After a reset the same entry point, with ``observe_only``,
+measures, senses and observes the reset robots without stepping them.
 """
 
 from __future__ import annotations
