@@ -10,10 +10,10 @@
 # outputs/compare, outputs/eval (line), outputs/robustness (table, plots, GIF),
 # outputs/eval_path (path task), outputs/post.
 # The path task (the shipped path policy) and the post's figures do not need the new
-# policy: they run beside the training, on the core it leaves free (torch has one thread
-# and the env steps between its updates). The new policy's comparison, line evaluation
-# and robustness table run side by side after it, on both cores. Each output is printed
-# when everything is done, in this order.
+# policy: they run beside the training, sharing the two cores with it (torch takes one
+# thread while the env steps and two in its gradient updates). The new policy's
+# comparison, line evaluation and robustness table run side by side after it, on both
+# cores. Each output is printed when everything is done, in this order.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
