@@ -196,7 +196,8 @@ def step_batch(states, actions, params, settings, term_settings, geometry, n_sub
     ``elapsed`` are neither read nor written. One entry point serves both, so a process
     compiles the sensing and observation once."""
     n = states.shape[0]
-    if not observe_only:
+    stepped = not observe_only
+    if stepped:
         for j in range(n):
             if active[j] and not (math.isfinite(actions[j, ACT_1])
                                   and math.isfinite(actions[j, ACT_2])):
@@ -209,7 +210,6 @@ def step_batch(states, actions, params, settings, term_settings, geometry, n_sub
     at = 7 * N_STATES + N_QUANTITIES
     volts, action, applied = work[at:at + 2], work[at + 2:at + 4], work[at + 4:at + 6]
     c = work[at + 6:at + 6 + N_CONSTANTS]
-    stepped = not observe_only
     for j in range(n):
         if not active[j]:
             continue
